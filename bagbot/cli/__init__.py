@@ -1,0 +1,1 @@
+"""The ``bagbot`` command line: one module per command, composed in ``main``."""

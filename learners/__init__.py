@@ -1,0 +1,1 @@
+"""Learners: Pi-learning, Q-learning and bandits, as plugins of bagbot."""

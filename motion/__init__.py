@@ -1,0 +1,1 @@
+"""Motion: iiwa 14 model, QP Cartesian control, TOPP-RA timing, primitives, drivers."""

@@ -1,0 +1,1 @@
+"""Perception: an RGB-D frame becomes a task state, areas and base-frame pose points."""

@@ -1,0 +1,70 @@
+"""Registries, the plugin manager, built-ins and the autoload switch."""
+
+import pytest
+
+from plugins import (
+    DuplicateNameError,
+    PluginError,
+    Registry,
+    UnknownNameError,
+    hookimpl,
+    load_plugins,
+)
+from plugins.manager import autoload_enabled
+
+
+def test_unknown_name_lists_known():
+    """An unknown name's error lists the registered names."""
+    reg = Registry("learner")
+    reg.add("b", object, provider="x")
+    reg.add("a", object, provider="x")
+    with pytest.raises(UnknownNameError) as info:
+        reg.get("zzz")
+    assert info.value.known == ("a", "b")
+    assert "known learners: a, b" in str(info.value)
+
+
+def test_duplicate_name_rejected():
+    """A name can be registered once; the error names both providers."""
+    reg = Registry("camera")
+    reg.add("files", object, provider="one")
+    with pytest.raises(DuplicateNameError) as info:
+        reg.add("files", object, provider="two")
+    assert (info.value.first, info.value.second) == ("one", "two")
+
+
+class _Plugin:
+    @hookimpl
+    def register_learners(self, register):
+        register("toy", dict, description="a toy")
+
+
+def test_load_plugins_fills_registries_with_provider():
+    """Hooks fill registries; built-ins are attributed to bagbot."""
+    plugins = load_plugins([("toy-plugin", _Plugin())], autoload=False)
+    entry = plugins.learners.entry("toy")
+    assert entry.provider == "bagbot"
+    assert entry.description == "a toy"
+    assert plugins.learners.create("toy", a=1) == {"a": 1}
+
+
+class _Broken:
+    @hookimpl
+    def register_learners(self, register):
+        raise RuntimeError("boom")
+
+
+def test_broken_plugin_is_reported():
+    """A hook that raises becomes a PluginError naming the plugin."""
+    with pytest.raises(PluginError) as info:
+        load_plugins([("broken", _Broken())], autoload=False)
+    assert info.value.plugin == "broken"
+
+
+@pytest.mark.parametrize(
+    ("value", "expected"), [("1", False), ("yes", False), ("", True), ("0", True)]
+)
+def test_autoload_switch(monkeypatch, value, expected):
+    """BAGBOT_DISABLE_PLUGIN_AUTOLOAD turns entry-point autoload off."""
+    monkeypatch.setenv("BAGBOT_DISABLE_PLUGIN_AUTOLOAD", value)
+    assert autoload_enabled() is expected
