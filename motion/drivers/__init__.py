@@ -1,0 +1,1 @@
+"""Drivers that execute checked plans: dry-run on the model, the iiwa, the gripper."""

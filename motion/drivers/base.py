@@ -1,0 +1,110 @@
+"""The interfaces every arm driver and gripper driver implements.
+
+The dry-run driver (on the kinematic model) and the real drivers (lbr-stack
+over ROS 2, Robotiq over Modbus) share these protocols, so the runner cannot
+tell them apart. A driver refuses any plan whose ``checked`` flag is not set.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from motion.plan import Plan
+
+
+@dataclass(frozen=True)
+class JointState:
+    """Measured joint state: positions (7,) rad, velocities (7,) rad/s, stamp s."""
+
+    position: NDArray[np.float64]
+    velocity: NDArray[np.float64]
+    stamp_s: float
+    names: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class GripperStatus:
+    """Gripper state: activated, position 0..1 (1 open), object detected, fault."""
+
+    activated: bool
+    position: float
+    object_detected: bool = False
+    fault: str = ""
+    raw: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class ExecutionResult:
+    """What happened when a plan ran.
+
+    Attributes:
+        success: True when every segment finished within tolerance.
+        t: (N,) sample times of the executed joint states, seconds.
+        q: (N, 7) executed joint positions, radians.
+        max_tracking_error_rad: Worst |q_measured - q_planned|.
+        message: Why it failed, or "ok".
+        gripper_log: The gripper commands issued, in order.
+    """
+
+    success: bool
+    t: NDArray[np.float64]
+    q: NDArray[np.float64]
+    max_tracking_error_rad: float = 0.0
+    message: str = "ok"
+    gripper_log: list[str] = field(default_factory=list)
+
+
+@runtime_checkable
+class Gripper(Protocol):
+    """A gripper: activate, open, close, status, stop."""
+
+    def activate(self) -> GripperStatus:
+        """Activate (and wait until the gripper reports ready)."""
+        ...
+
+    def open(self) -> GripperStatus:
+        """Open fully."""
+        ...
+
+    def close(self, position: float | None = None) -> GripperStatus:
+        """Close to ``position`` (0 closed .. 1 open; None: fully)."""
+        ...
+
+    def status(self) -> GripperStatus:
+        """Read the status registers."""
+        ...
+
+    def stop(self) -> None:
+        """Stop any motion."""
+        ...
+
+
+@runtime_checkable
+class Driver(Protocol):
+    """An arm driver: connect, read state, execute a checked plan, stop."""
+
+    name: str
+
+    def connect(self) -> None:
+        """Open the connection; raise DriverConnectionError if unreachable."""
+        ...
+
+    def close(self) -> None:
+        """Close the connection."""
+        ...
+
+    def joint_state(self) -> JointState:
+        """The latest measured joint state."""
+        ...
+
+    def execute(self, plan: Plan, gripper: Gripper | None = None) -> ExecutionResult:
+        """Run a checked plan (PlanNotCheckedError otherwise)."""
+        ...
+
+    def stop(self) -> None:
+        """Stop the arm now (cancel any running goal)."""
+        ...
