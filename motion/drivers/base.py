@@ -48,6 +48,9 @@ class ExecutionResult:
         max_tracking_error_rad: Worst |q_measured - q_planned|.
         message: Why it failed, or "ok".
         gripper_log: The gripper commands issued, in order.
+        tcp_events_m: (primitive, segment name, TCP xyz in metres, base frame)
+            at the end of each segment, as executed; the simulated world reads
+            where the gripper really went from these.
     """
 
     success: bool
@@ -56,6 +59,9 @@ class ExecutionResult:
     max_tracking_error_rad: float = 0.0
     message: str = "ok"
     gripper_log: list[str] = field(default_factory=list)
+    tcp_events_m: list[tuple[str, str, tuple[float, float, float]]] = field(
+        default_factory=list
+    )
 
 
 @runtime_checkable
