@@ -1,0 +1,187 @@
+"""The robot cell: table plane, workspace box, margins, TCP offset, speed scaling.
+
+All lengths are metres in the robot's base frame (z up, the base standing on
+the table surface, so the default table plane is z = 0). The defaults live in
+the :class:`Cell` dataclass and nowhere else; a TOML file overrides any subset
+of them, either at the top level or under a ``[cell]`` table::
+
+    [cell]
+    table_z_m = 0.0
+    workspace_min_m = [0.25, -0.45, 0.0]
+    speed_scale = 0.3
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import tomllib
+from dataclasses import asdict, dataclass, fields, replace
+from pathlib import Path
+from typing import Any
+
+from plugins.errors import ConfigError, InvalidValueError
+
+log = logging.getLogger(__name__)
+
+_VECTOR_KEYS = ("workspace_min_m", "workspace_max_m")
+
+
+@dataclass(frozen=True)
+class Cell:
+    """Geometry and limits of the work cell.
+
+    Attributes:
+        table_z_m: Height of the table plane in the base frame, metres.
+        workspace_min_m: Lower corner (x, y, z) of the box the TCP may visit, metres.
+        workspace_max_m: Upper corner (x, y, z) of that box, metres.
+        table_margin_m: Clearance every arm and gripper sphere keeps above the
+            table, metres.
+        contact_margin_m: Clearance the fingertip spheres keep above the table
+            during the contact phase of GRASP / SCRATCH / CLOSE, metres.
+        guard_band_rad: Distance kept from every joint position limit, radians.
+        speed_scale: Fraction of the joint velocity limits used, in (0, 1].
+        accel_scale: Fraction of the joint acceleration limits used, in (0, 1].
+        tcp_offset_m: Distance from the flange to the TCP along the flange z
+            axis, metres (0.15: a parallel gripper's fingertip centre).
+        driver_rate_hz: Rate at which trajectories are sampled and commanded, Hz.
+    """
+
+    table_z_m: float = 0.0
+    workspace_min_m: tuple[float, float, float] = (0.25, -0.45, 0.0)
+    workspace_max_m: tuple[float, float, float] = (0.85, 0.45, 0.8)
+    table_margin_m: float = 0.03
+    contact_margin_m: float = 0.005
+    guard_band_rad: float = 0.05
+    speed_scale: float = 0.5
+    accel_scale: float = 0.5
+    tcp_offset_m: float = 0.15
+    driver_rate_hz: float = 100.0
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name in _VECTOR_KEYS:
+                vec = tuple(float(v) for v in value)
+                if len(vec) != 3 or not all(math.isfinite(v) for v in vec):
+                    raise InvalidValueError(
+                        f.name, value, "three finite numbers (x, y, z) in metres"
+                    )
+                object.__setattr__(self, f.name, vec)
+            else:
+                if isinstance(value, bool) or not isinstance(value, int | float):
+                    raise InvalidValueError(f.name, value, "a number")
+                if not math.isfinite(value):
+                    raise InvalidValueError(f.name, value, "a finite number")
+                object.__setattr__(self, f.name, float(value))
+        lo, hi = self.workspace_min_m, self.workspace_max_m
+        for axis, a, b in zip("xyz", lo, hi, strict=True):
+            if not a < b:
+                raise InvalidValueError(
+                    "workspace_max_m", hi, f"{axis} above workspace_min_m's {axis}={a}"
+                )
+        if lo[2] < self.table_z_m:
+            raise InvalidValueError(
+                "workspace_min_m",
+                lo,
+                f"z >= table_z_m={self.table_z_m} (nothing below the table)",
+            )
+        _positive_fraction("speed_scale", self.speed_scale)
+        _positive_fraction("accel_scale", self.accel_scale)
+        for key in ("table_margin_m", "contact_margin_m", "guard_band_rad"):
+            if getattr(self, key) < 0.0:
+                raise InvalidValueError(key, getattr(self, key), ">= 0")
+        if self.contact_margin_m > self.table_margin_m:
+            raise InvalidValueError(
+                "contact_margin_m",
+                self.contact_margin_m,
+                f"<= table_margin_m={self.table_margin_m}",
+            )
+        if self.guard_band_rad > 0.5:
+            raise InvalidValueError("guard_band_rad", self.guard_band_rad, "<= 0.5 rad")
+        if not 0.0 <= self.tcp_offset_m <= 0.4:
+            raise InvalidValueError(
+                "tcp_offset_m", self.tcp_offset_m, "0 .. 0.4 m past the flange"
+            )
+        if not 1.0 <= self.driver_rate_hz <= 1000.0:
+            raise InvalidValueError(
+                "driver_rate_hz", self.driver_rate_hz, "1 .. 1000 Hz"
+            )
+
+    def with_overrides(self, **changes: Any) -> Cell:
+        """A copy with some fields changed (validated like any other cell)."""
+        return replace(self, **changes)
+
+    def in_workspace(self, point_m: Any, tol_m: float = 0.0) -> bool:
+        """True when (x, y, z) in metres lies inside the workspace box (+ ``tol_m``)."""
+        p = [float(v) for v in point_m]
+        return all(
+            a - tol_m <= v <= b + tol_m
+            for v, a, b in zip(
+                p, self.workspace_min_m, self.workspace_max_m, strict=True
+            )
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready fields (vectors as lists)."""
+        d = asdict(self)
+        for key in _VECTOR_KEYS:
+            d[key] = list(d[key])
+        return d
+
+
+def _positive_fraction(key: str, value: float) -> None:
+    if not 0.0 < value <= 1.0:
+        raise InvalidValueError(key, value, "a fraction in (0, 1]")
+
+
+def cell_from_dict(data: dict[str, Any], source: str = "<dict>") -> Cell:
+    """Build a :class:`Cell` from a mapping of overrides (unknown keys are errors)."""
+    if "cell" in data and isinstance(data["cell"], dict):
+        data = data["cell"]
+    known = {f.name for f in fields(Cell)}
+    kwargs: dict[str, Any] = {}
+    for key, value in data.items():
+        if key not in known:
+            raise ConfigError(
+                source, f"unknown key (known: {', '.join(sorted(known))})", key
+            )
+        if key in _VECTOR_KEYS:
+            if not isinstance(value, list | tuple) or len(value) != 3:
+                raise ConfigError(
+                    source, f"expected a list of 3 numbers, got {value!r}", key
+                )
+            if not all(
+                isinstance(v, int | float) and not isinstance(v, bool) for v in value
+            ):
+                raise ConfigError(source, f"expected numbers, got {value!r}", key)
+            kwargs[key] = tuple(float(v) for v in value)
+        else:
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise ConfigError(source, f"expected a number, got {value!r}", key)
+            kwargs[key] = float(value)
+    return Cell(**kwargs)
+
+
+def load_cell(path: str | Path | None = None) -> Cell:
+    """Load the cell from a TOML file; ``None`` gives the defaults.
+
+    Raises:
+        ConfigError: The file is missing, is not TOML, or has an unknown or
+            mistyped key (the key is named).
+        InvalidValueError: A value is out of range (the key is named).
+    """
+    if path is None:
+        return Cell()
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError(str(p), f"cannot read: {exc.strerror or exc}") from exc
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(str(p), f"not valid TOML: {exc}") from exc
+    cell = cell_from_dict(data, source=str(p))
+    log.debug("loaded cell from %s: %s", p, cell)
+    return cell

@@ -1,0 +1,328 @@
+"""The kinematic model of the iiwa 14 with its gripper, on Pinocchio.
+
+The bundled URDF (``motion/data/iiwa14.urdf``) is the one source of the arm's
+geometry and limits and of the collision spheres (its ``<collision><sphere>``
+elements; those named ``fingertip*`` are the fingertip spheres). Acceleration
+limits and the home pose, which URDF has no field for, are in
+``motion/data/iiwa14_limits.toml``.
+
+The TCP sits ``cell.tcp_offset_m`` past the flange along the flange z axis; the
+spheres of the ``tcp`` link (fingers, fingertips) move with it. Everything is
+in the base frame, metres and radians.
+"""
+
+from __future__ import annotations
+
+import importlib.resources
+import logging
+import tomllib
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from motion.cell import Cell, load_cell
+from plugins.errors import ConfigError, InvalidValueError
+
+log = logging.getLogger(__name__)
+
+N_JOINTS = 7
+JOINT_NAMES: tuple[str, ...] = tuple(f"lbr_A{i}" for i in range(1, N_JOINTS + 1))
+FLANGE_LINK = "gripper"  # the gripper link is mounted on the flange with no offset
+TCP_LINK = "tcp"
+#: Frame name of the TCP the model adds with the cell's offset.
+TCP_FRAME = "bagbot_tcp"
+FINGERTIP_PREFIX = "fingertip"
+
+
+def data_path(name: str) -> Path:
+    """Path of a bundled data file of the motion wing (``motion/data/<name>``)."""
+    return Path(str(importlib.resources.files("motion") / "data" / name))
+
+
+def urdf_path() -> Path:
+    """Path of the bundled iiwa 14 URDF."""
+    return data_path("iiwa14.urdf")
+
+
+@dataclass(frozen=True)
+class SphereSpec:
+    """One collision sphere: attached to ``link`` at ``offset_m`` (link frame).
+
+    Spheres on the ``tcp`` link are given in the TCP frame, so they follow a
+    changed TCP offset.
+    """
+
+    name: str
+    link: str
+    offset_m: tuple[float, float, float]
+    radius_m: float
+    is_finger: bool
+
+
+def load_collision_spheres(path: str | Path | None = None) -> tuple[SphereSpec, ...]:
+    """Read the collision spheres from a URDF (default: the bundled one).
+
+    Raises:
+        ConfigError: The file has non-sphere collision geometry or no spheres.
+    """
+    p = Path(path) if path is not None else urdf_path()
+    root = ET.parse(p).getroot()
+    out: list[SphereSpec] = []
+    for link in root.findall("link"):
+        lname = link.get("name", "")
+        for k, col in enumerate(link.findall("collision")):
+            sphere = col.find("geometry/sphere")
+            if sphere is None:
+                raise ConfigError(
+                    str(p), "only sphere collision geometry is supported", lname
+                )
+            origin = col.find("origin")
+            xyz = (0.0, 0.0, 0.0)
+            if origin is not None:
+                if any(abs(float(v)) > 0 for v in origin.get("rpy", "0 0 0").split()):
+                    log.debug("rpy of a sphere's origin is irrelevant (%s)", lname)
+                xyz = tuple(float(v) for v in origin.get("xyz", "0 0 0").split())  # type: ignore[assignment]
+            name = col.get("name") or f"{lname}_{k}"
+            out.append(
+                SphereSpec(
+                    name=name,
+                    link=lname,
+                    offset_m=xyz,
+                    radius_m=float(sphere.get("radius", "nan")),
+                    is_finger=name.startswith(FINGERTIP_PREFIX),
+                )
+            )
+    if not out:
+        raise ConfigError(str(p), "no collision spheres")
+    return tuple(out)
+
+
+#: The collision spheres of the bundled URDF (link, offset, radius, is_finger).
+COLLISION_SPHERES: tuple[SphereSpec, ...] = load_collision_spheres()
+
+
+def load_joint_data(path: str | Path | None = None) -> tuple[NDArray, NDArray]:
+    """(acceleration limits (7,) rad/s^2, home pose (7,) rad) from the limits TOML."""
+    p = Path(path) if path is not None else data_path("iiwa14_limits.toml")
+    data = tomllib.loads(p.read_text(encoding="utf-8"))
+    names = tuple(data["joint_names"])
+    if names != JOINT_NAMES:
+        raise ConfigError(
+            str(p), f"joint names {names} differ from {JOINT_NAMES}", "joint_names"
+        )
+    return (
+        np.asarray(data["acceleration_rad_s2"], dtype=float),
+        np.asarray(data["home_q_rad"], dtype=float),
+    )
+
+
+@dataclass
+class Kinematics:
+    """Everything one control tick needs, from one FK pass.
+
+    Attributes:
+        tcp_pose: (4, 4) TCP pose in the base frame (metres).
+        tcp_jacobian: (6, 7) TCP Jacobian, LOCAL_WORLD_ALIGNED ([v; omega]).
+        sphere_centers_m: (S, 3) sphere centres, base frame.
+        sphere_jz: (S, 7) d(z of each centre)/dq, metres per radian.
+    """
+
+    tcp_pose: NDArray[np.float64]
+    tcp_jacobian: NDArray[np.float64]
+    sphere_centers_m: NDArray[np.float64]
+    sphere_jz: NDArray[np.float64]
+
+
+class RobotModel:
+    """The iiwa 14 with gripper: Pinocchio model and data plus the collision spheres."""
+
+    def __init__(
+        self,
+        model: pin.Model,
+        cell: Cell,
+        spheres: tuple[SphereSpec, ...],
+        a_max: NDArray[np.float64],
+        home_q: NDArray[np.float64],
+    ) -> None:
+        self.model = model
+        self.data = model.createData()
+        self.cell = cell
+        self.n_joints = N_JOINTS
+        self.joint_names = JOINT_NAMES
+        self.q_min = np.array(model.lowerPositionLimit, dtype=float)
+        self.q_max = np.array(model.upperPositionLimit, dtype=float)
+        self.v_max = np.array(model.velocityLimit, dtype=float)
+        self.effort_max = np.array(model.effortLimit, dtype=float)
+        self.a_max = np.asarray(a_max, dtype=float)
+        self.home_q = np.asarray(home_q, dtype=float)
+        self.spheres = spheres
+        self.sphere_names = tuple(s.name for s in spheres)
+        self.sphere_radii = np.array([s.radius_m for s in spheres], dtype=float)
+        self.sphere_is_finger = np.array([s.is_finger for s in spheres], dtype=bool)
+        self.tcp_offset_m = cell.tcp_offset_m
+
+        flange_id = model.getFrameId(FLANGE_LINK)
+        flange = model.frames[flange_id]
+        self.tcp_in_joint = flange.placement * pin.SE3(
+            np.eye(3), np.array([0.0, 0.0, cell.tcp_offset_m])
+        )
+        self.tcp_frame_id = model.addFrame(
+            pin.Frame(
+                TCP_FRAME,
+                flange.parentJoint,
+                flange_id,
+                self.tcp_in_joint,
+                pin.FrameType.OP_FRAME,
+            )
+        )
+        self.data = model.createData()
+
+        # Each sphere as (parent joint, centre in that joint's frame); the fast
+        # path below needs only joint placements and the world-frame joint Jacobian.
+        parents, local = [], []
+        for s in spheres:
+            if s.link == TCP_LINK:
+                base = self.tcp_in_joint
+                parent = flange.parentJoint
+            else:
+                if not model.existFrame(s.link):
+                    raise ConfigError(
+                        "urdf", f"sphere {s.name} on unknown link", s.link
+                    )
+                fr = model.frames[model.getFrameId(s.link)]
+                base, parent = fr.placement, fr.parentJoint
+            parents.append(parent)
+            local.append(base.act(np.asarray(s.offset_m, dtype=float)))
+        self._sphere_parent = np.array(parents, dtype=int)
+        self._sphere_local_h = np.hstack(
+            [np.array(local), np.ones((len(local), 1))]
+        )  # (S, 4)
+        self._joint_ids = sorted(set(parents))
+        self._parent_slot = np.array([self._joint_ids.index(p) for p in parents])
+        # column k of the Jacobian moves a point on joint j iff k < j (serial chain)
+        self._sphere_mask = (
+            np.arange(N_JOINTS)[None, :] < self._sphere_parent[:, None]
+        ).astype(float)
+        self.finger_index = np.flatnonzero(self.sphere_is_finger)
+
+    @classmethod
+    def load(
+        cls, cell: Cell | None = None, urdf: str | Path | None = None
+    ) -> RobotModel:
+        """Load the bundled URDF (or ``urdf``) with the cell's TCP offset."""
+        cell = cell if cell is not None else load_cell()
+        path = Path(urdf) if urdf is not None else urdf_path()
+        model = pin.buildModelFromUrdf(str(path))
+        names = tuple(model.names[i] for i in range(1, model.njoints))
+        if names != JOINT_NAMES:
+            raise ConfigError(str(path), f"joints {names}, expected {JOINT_NAMES}")
+        a_max, home_q = load_joint_data()
+        return cls(model, cell, load_collision_spheres(path), a_max, home_q)
+
+    # -- single quantities -------------------------------------------------
+    def check_q(self, q: NDArray) -> NDArray[np.float64]:
+        """``q`` as a finite (7,) float array, else InvalidValueError."""
+        qa = np.asarray(q, dtype=float)
+        if qa.shape != (N_JOINTS,) or not np.all(np.isfinite(qa)):
+            raise InvalidValueError("q", q, "7 finite joint positions in radians")
+        return qa
+
+    def fk(self, q: NDArray) -> None:
+        """Update the joint and frame placements of ``self.data`` for ``q``."""
+        pin.forwardKinematics(self.model, self.data, self.check_q(q))
+        pin.updateFramePlacements(self.model, self.data)
+
+    def tcp_pose(self, q: NDArray) -> NDArray[np.float64]:
+        """(4, 4) TCP pose in the base frame for ``q`` (metres)."""
+        pin.forwardKinematics(self.model, self.data, self.check_q(q))
+        return pin.updateFramePlacement(
+            self.model, self.data, self.tcp_frame_id
+        ).homogeneous
+
+    def tcp_position(self, q: NDArray) -> NDArray[np.float64]:
+        """(3,) TCP position in the base frame, metres."""
+        return self.tcp_pose(q)[:3, 3].copy()
+
+    def flange_pose(self, q: NDArray) -> NDArray[np.float64]:
+        """(4, 4) flange pose in the base frame."""
+        pin.forwardKinematics(self.model, self.data, self.check_q(q))
+        fid = self.model.getFrameId(FLANGE_LINK)
+        return pin.updateFramePlacement(self.model, self.data, fid).homogeneous
+
+    def joint_origins(self, q: NDArray) -> NDArray[np.float64]:
+        """(7, 3) origins of the joint frames A1..A7 in the base frame, metres."""
+        pin.forwardKinematics(self.model, self.data, self.check_q(q))
+        return np.array([self.data.oMi[j].translation for j in range(1, N_JOINTS + 1)])
+
+    def sphere_centers(self, q: NDArray) -> NDArray[np.float64]:
+        """(S, 3) centres of the collision spheres, base frame, metres."""
+        pin.forwardKinematics(self.model, self.data, self.check_q(q))
+        return self._centers()
+
+    def fingertip_positions(self, q: NDArray) -> NDArray[np.float64]:
+        """(F, 3) centres of the fingertip spheres, base frame, metres."""
+        return self.sphere_centers(q)[self.finger_index]
+
+    def tcp_jacobian(self, q: NDArray) -> NDArray[np.float64]:
+        """(6, 7) TCP Jacobian [linear; angular], LOCAL_WORLD_ALIGNED."""
+        pin.computeJointJacobians(self.model, self.data, self.check_q(q))
+        return pin.getFrameJacobian(
+            self.model, self.data, self.tcp_frame_id, pin.LOCAL_WORLD_ALIGNED
+        )
+
+    def sphere_jacobians_z(self, q: NDArray) -> NDArray[np.float64]:
+        """(S, 7) z rows of each sphere centre's world-aligned translational Jacobian."""
+        return self.kinematics(self.check_q(q)).sphere_jz
+
+    def clearances(self, q: NDArray, contact: bool = False) -> NDArray[np.float64]:
+        """(S,) height of each sphere's bottom above table plus its margin, metres.
+
+        Negative means a violation. Fingertip spheres get the contact margin
+        when ``contact`` is True, the table margin otherwise.
+        """
+        c = self.sphere_centers(q)
+        return (
+            c[:, 2]
+            - self.cell.table_z_m
+            - self.sphere_radii
+            - self.sphere_margins(contact)
+        )
+
+    def sphere_margins(self, contact: bool) -> NDArray[np.float64]:
+        """(S,) margin of each sphere above the table, metres."""
+        m = np.full(len(self.spheres), self.cell.table_margin_m)
+        if contact:
+            m[self.sphere_is_finger] = self.cell.contact_margin_m
+        return m
+
+    # -- the fast path of the controller --------------------------------------
+    def _centers(self) -> NDArray[np.float64]:
+        h = np.array(
+            [self.data.oMi[j].homogeneous for j in self._joint_ids]
+        )  # (J, 4, 4)
+        return np.einsum(
+            "sij,sj->si", h[self._parent_slot, :3, :], self._sphere_local_h
+        )
+
+    def kinematics(self, q: NDArray) -> Kinematics:
+        """TCP pose and Jacobian, sphere centres and z-Jacobians from one FK pass.
+
+        ``q`` must already be a (7,) float array (no validation: hot path).
+        """
+        m, d = self.model, self.data
+        pin.computeJointJacobians(m, d, q)
+        centers = self._centers()
+        jw = d.J  # (6, 7) world frame: column k = [v_k; w_k] at the base origin
+        # z velocity of point p from joint k: v_kz + (w_k x p)_z = v_kz + w_kx p_y - w_ky p_x
+        jz = (
+            jw[2][None, :]
+            + jw[3][None, :] * centers[:, 1:2]
+            - jw[4][None, :] * centers[:, 0:1]
+        ) * self._sphere_mask
+        tcp = pin.updateFramePlacement(m, d, self.tcp_frame_id).homogeneous
+        jt = pin.getFrameJacobian(m, d, self.tcp_frame_id, pin.LOCAL_WORLD_ALIGNED)
+        return Kinematics(tcp, jt, centers, jz)

@@ -1,0 +1,168 @@
+"""The robot model against the iiwa 14 facts, and the cell config."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from motion.cell import Cell, load_cell
+from motion.model import (
+    COLLISION_SPHERES,
+    JOINT_NAMES,
+    RobotModel,
+    load_collision_spheres,
+)
+from plugins.errors import ConfigError, InvalidValueError
+
+DEG = math.pi / 180.0
+
+
+@pytest.fixture(scope="module")
+def robot() -> RobotModel:
+    return RobotModel.load()
+
+
+def test_axis_distances_match_facts(robot: RobotModel) -> None:
+    """Base-A2 0.36, A2-A4 0.42, A4-A6 0.40, A6-flange 0.126 m, for any configuration."""
+    rng = np.random.default_rng(1)
+    for q in [
+        np.zeros(7),
+        robot.home_q,
+        *rng.uniform(robot.q_min, robot.q_max, (5, 7)),
+    ]:
+        o = robot.joint_origins(q)
+        flange = robot.flange_pose(q)[:3, 3]
+        assert np.linalg.norm(o[1]) == pytest.approx(0.36, abs=1e-9)
+        assert np.linalg.norm(o[3] - o[1]) == pytest.approx(0.42, abs=1e-9)
+        assert np.linalg.norm(o[5] - o[3]) == pytest.approx(0.40, abs=1e-9)
+        assert np.linalg.norm(flange - o[5]) == pytest.approx(0.126, abs=1e-9)
+
+
+def test_straight_up_flange_height(robot: RobotModel) -> None:
+    """At q = 0 the arm stands straight up: flange at 0.36+0.42+0.40+0.126 m, TCP 0.15 m above."""
+    assert robot.flange_pose(np.zeros(7))[:3, 3] == pytest.approx(
+        [0, 0, 1.306], abs=1e-9
+    )
+    assert robot.tcp_position(np.zeros(7)) == pytest.approx([0, 0, 1.456], abs=1e-9)
+
+
+def test_limits_match_facts(robot: RobotModel) -> None:
+    """Position, velocity, acceleration limits and joint names are the facts' numbers."""
+    assert robot.joint_names == JOINT_NAMES == tuple(f"lbr_A{i}" for i in range(1, 8))
+    deg = np.array([170, 120, 170, 120, 170, 120, 175]) * DEG
+    assert robot.q_max == pytest.approx(deg, abs=1e-6)
+    assert robot.q_min == pytest.approx(-deg, abs=1e-6)
+    vel = np.array([85, 85, 100, 75, 130, 135, 135]) * DEG
+    assert robot.v_max == pytest.approx(vel, abs=1e-4)
+    assert robot.a_max == pytest.approx([8.57, 8.57, 8.74, 11.36, 12.23, 15.72, 15.72])
+    assert robot.effort_max == pytest.approx([320, 320, 176, 176, 110, 40, 40])
+    masses = [robot.model.inertias[j].mass for j in range(1, 8)]
+    assert masses[:6] == pytest.approx([5.76, 6.35, 3.5, 3.5, 3.5, 1.8])
+
+
+def test_home_pose_fk_planar_derivation(robot: RobotModel) -> None:
+    """Home pose (0, 45deg, 0, -90deg, 0, 0, 0): the arm lies in the x-z plane, hand at 135 deg."""
+    s = math.sqrt(0.5)
+    elbow = np.array([0.42 * s, 0.0, 0.36 + 0.42 * s])
+    forearm_dir = np.array([s, 0.0, -s])
+    tcp = elbow + (0.40 + 0.126 + 0.15) * forearm_dir
+    pose = robot.tcp_pose(robot.home_q)
+    assert pose[:3, 3] == pytest.approx(tcp, abs=1e-5)
+    assert pose[:3, 2] == pytest.approx(forearm_dir, abs=1e-5)  # tool axis
+
+
+def test_tcp_offset_from_cell_moves_fingers() -> None:
+    """A changed TCP offset moves the TCP and the fingertips, not the gripper body."""
+    a = RobotModel.load(Cell())
+    b = RobotModel.load(Cell(tcp_offset_m=0.20))
+    q = np.zeros(7)
+    assert b.tcp_position(q)[2] - a.tcp_position(q)[2] == pytest.approx(0.05, abs=1e-12)
+    dz = b.sphere_centers(q)[:, 2] - a.sphere_centers(q)[:, 2]
+    tcp_link = np.array([s.link == "tcp" for s in a.spheres])
+    assert dz[tcp_link] == pytest.approx(0.05, abs=1e-12)
+    assert dz[~tcp_link] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_sphere_data_from_urdf(robot: RobotModel) -> None:
+    """The spheres are the URDF's collision elements; two fingertips, sensible radii."""
+    assert load_collision_spheres() == COLLISION_SPHERES == robot.spheres
+    assert int(robot.sphere_is_finger.sum()) == 2
+    assert robot.fingertip_positions(robot.home_q).shape == (2, 3)
+    assert np.all((robot.sphere_radii > 0.005) & (robot.sphere_radii < 0.1))
+    # home pose fingertips: centred on the TCP +-2 cm sideways
+    tips = robot.fingertip_positions(robot.home_q)
+    assert tips.mean(axis=0) == pytest.approx(
+        robot.tcp_position(robot.home_q), abs=1e-9
+    )
+
+
+def test_jacobians_match_finite_differences(robot: RobotModel) -> None:
+    """TCP Jacobian (linear rows) and sphere z-Jacobians agree with finite differences."""
+    rng = np.random.default_rng(2)
+    eps = 1e-7
+    for q in rng.uniform(robot.q_min * 0.8, robot.q_max * 0.8, (4, 7)):
+        jt = robot.tcp_jacobian(q)
+        jz = robot.sphere_jacobians_z(q)
+        p0, c0 = robot.tcp_position(q), robot.sphere_centers(q)
+        for i in range(7):
+            dq = np.zeros(7)
+            dq[i] = eps
+            assert (robot.tcp_position(q + dq) - p0) / eps == pytest.approx(
+                jt[:3, i], abs=1e-5
+            )
+            dz = (robot.sphere_centers(q + dq)[:, 2] - c0[:, 2]) / eps
+            assert dz == pytest.approx(jz[:, i], abs=1e-5)
+
+
+def test_bad_q_rejected(robot: RobotModel) -> None:
+    """NaN or wrongly shaped joint vectors raise InvalidValueError."""
+    with pytest.raises(InvalidValueError):
+        robot.tcp_pose(np.full(7, np.nan))
+    with pytest.raises(InvalidValueError):
+        robot.sphere_centers(np.zeros(6))
+
+
+def test_cell_defaults_and_toml(tmp_path) -> None:
+    """Defaults load without a file; a TOML file overrides a subset (flat or [cell])."""
+    c = load_cell()
+    assert c.table_z_m == 0.0 and c.speed_scale == 0.5 and c.tcp_offset_m == 0.15
+    assert c.driver_rate_hz == 100.0
+    p = tmp_path / "cell.toml"
+    p.write_text("[cell]\nspeed_scale = 0.3\nworkspace_max_m = [0.8, 0.4, 0.7]\n")
+    c2 = load_cell(p)
+    assert c2.speed_scale == 0.3 and c2.workspace_max_m == (0.8, 0.4, 0.7)
+    assert c2.table_margin_m == c.table_margin_m
+    assert c.in_workspace((0.5, 0.0, 0.2)) and not c.in_workspace((0.1, 0.0, 0.2))
+
+
+@pytest.mark.parametrize(
+    ("text", "error", "key"),
+    [
+        ("speed_scale = 0.0\n", InvalidValueError, "speed_scale"),
+        ("speed_scale = -1\n", InvalidValueError, "speed_scale"),
+        ("table_margin_m = -0.01\n", InvalidValueError, "table_margin_m"),
+        ("workspace_min_m = [0.9, -0.45, 0.0]\n", InvalidValueError, "workspace_max_m"),
+        ("workspace_min_m = [0.3, 0.0]\n", ConfigError, "workspace_min_m"),
+        ("speed_scal = 0.4\n", ConfigError, "speed_scal"),
+        ("speed_scale = 'fast'\n", ConfigError, "speed_scale"),
+        ("speed_scale = = 1\n", ConfigError, None),
+    ],
+)
+def test_broken_cell_config_names_key(
+    tmp_path, text: str, error: type, key: str | None
+) -> None:
+    """A broken cell file raises a specific error that names the key."""
+    p = tmp_path / "cell.toml"
+    p.write_text(text)
+    with pytest.raises(error) as info:
+        load_cell(p)
+    if key is not None:
+        assert key in str(info.value)
+
+
+def test_missing_cell_file(tmp_path) -> None:
+    """A missing file is a ConfigError naming the path."""
+    with pytest.raises(ConfigError, match=r"nope\.toml"):
+        load_cell(tmp_path / "nope.toml")
