@@ -1,0 +1,419 @@
+"""What the built-in learners share: settings, argument checks, per-state tables, JSON state.
+
+Every built-in learner keeps, per active state, a few arrays of the size of
+that state's action space (values, visit counts, posterior parameters), the
+number of training steps taken there, and one seeded numpy ``Generator``
+(PCG64). This module owns creating those tables lazily, checking every
+argument before anything changes, and turning it all into JSON-ready data and
+back. Each algorithm lives in its own module and only says how to select,
+what greedy means and how to update.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import numbers
+import tomllib
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any, ClassVar, Self
+
+import numpy as np
+
+from learners.errors import SpaceSizeError
+from plugins.actions import ActionSpace
+from plugins.errors import (
+    ConfigError,
+    InvalidValueError,
+    StateFileError,
+    TerminalStateError,
+)
+from plugins.states import TaskState
+
+#: ``path`` used in StateFileError when a state dict did not come from a file.
+IN_MEMORY = "<state dict>"
+
+
+@dataclasses.dataclass(frozen=True)
+class LearnerSettings:
+    """Settings every learner has; subclasses add their hyperparameters.
+
+    Attributes:
+        seed: Seed of the learner's random generator; None draws fresh entropy.
+    """
+
+    seed: int | None = None
+
+    def __post_init__(self) -> None:
+        if self.seed is not None and (
+            not isinstance(self.seed, numbers.Integral)
+            or isinstance(self.seed, bool)
+            or self.seed < 0
+        ):
+            raise InvalidValueError("seed", self.seed, "None or an integer >= 0")
+        self.validate()
+
+    def validate(self) -> None:
+        """Check and normalise the fields (subclasses extend it)."""
+
+    def _set(self, name: str, value: Any) -> None:
+        """Normalise a field of the frozen dataclass during validation."""
+        object.__setattr__(self, name, value)
+
+    @classmethod
+    def field_names(cls) -> tuple[str, ...]:
+        """The accepted setting names."""
+        return tuple(f.name for f in dataclasses.fields(cls))
+
+    @classmethod
+    def from_mapping(cls, data: Mapping[str, Any], source: str = "settings") -> Self:
+        """Build from a mapping (a TOML table); unknown keys are a ConfigError."""
+        names = cls.field_names()
+        for key in data:
+            if key not in names:
+                raise ConfigError(
+                    source, f"unknown setting; accepted: {', '.join(names)}", key=key
+                )
+        return cls(**dict(data))
+
+    @classmethod
+    def from_toml(cls, path: str | Path, table: str | None = None) -> Self:
+        """Read the settings from a TOML file, optionally from one ``table``."""
+        path = Path(path)
+        try:
+            data: Any = tomllib.loads(path.read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+            raise ConfigError(str(path), str(exc)) from exc
+        for part in table.split(".") if table else ():
+            data = data.get(part) if isinstance(data, dict) else None
+            if not isinstance(data, dict):
+                raise ConfigError(str(path), f"no table [{table}]")
+        return cls.from_mapping(data, source=str(path))
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form."""
+        return dataclasses.asdict(self)
+
+
+def build_settings(
+    cls: type[LearnerSettings],
+    settings: LearnerSettings | None,
+    overrides: Mapping[str, Any],
+) -> LearnerSettings:
+    """``settings`` (or the defaults) with keyword ``overrides`` applied."""
+    if settings is not None and not isinstance(settings, cls):
+        raise InvalidValueError("settings", settings, f"a {cls.__name__} or None")
+    names = cls.field_names()
+    for key, value in overrides.items():
+        if key not in names:
+            raise InvalidValueError(
+                key, value, f"one of the settings {', '.join(names)}"
+            )
+    base = settings if settings is not None else cls()
+    return dataclasses.replace(base, **overrides) if overrides else base
+
+
+def check_state(state: Any) -> TaskState:
+    """The active TaskState of ``state``; TerminalStateError for s4 and s5."""
+    state = TaskState.parse(state)
+    if state.is_terminal:
+        raise TerminalStateError(state)
+    return state
+
+
+def check_space(state: TaskState, space: Any) -> ActionSpace:
+    """``space`` if it is the ActionSpace of ``state``."""
+    if not isinstance(space, ActionSpace):
+        raise InvalidValueError("space", space, f"an ActionSpace of {state}")
+    if space.state != state:
+        raise InvalidValueError(
+            "space", space.state.label, f"the action space of {state}"
+        )
+    return space
+
+
+def check_reward(reward: Any) -> float:
+    """``reward`` as a finite float."""
+    if (
+        not isinstance(reward, numbers.Real)
+        or isinstance(reward, bool)
+        or not math.isfinite(float(reward))
+    ):
+        raise InvalidValueError("reward", reward, "a finite number")
+    return float(reward)
+
+
+def check_next(
+    next_state: Any, next_space: Any
+) -> tuple[TaskState, ActionSpace | None]:
+    """The next state and its space; None exactly when the next state is terminal."""
+    next_state = TaskState.parse(next_state)
+    if next_state.is_terminal:
+        if next_space is not None:
+            raise InvalidValueError(
+                "next_space", next_space, f"None, since {next_state} is terminal"
+            )
+        return next_state, None
+    if next_space is None:
+        raise InvalidValueError(
+            "next_space", None, f"the action space of {next_state} (it is not terminal)"
+        )
+    return next_state, check_space(next_state, next_space)
+
+
+class TabularLearner:
+    """Base of the built-in learners: per-state arrays, step counts, a seeded generator.
+
+    Subclasses set ``name``, ``settings_class`` and ``table_fields`` and implement
+    ``_select``, ``_greedy`` and ``_update``. The public methods check every
+    argument first, so a rejected call changes nothing.
+    """
+
+    name: ClassVar[str] = ""
+    settings_class: ClassVar[type[LearnerSettings]] = LearnerSettings
+    #: (array name, "float" or "int", initial value) per table array.
+    table_fields: ClassVar[tuple[tuple[str, str, float], ...]] = ()
+
+    def __init__(
+        self, settings: LearnerSettings | None = None, **overrides: Any
+    ) -> None:
+        self.settings = build_settings(self.settings_class, settings, overrides)
+        self._rng = np.random.Generator(np.random.PCG64(self.settings.seed))
+        self._tables: dict[TaskState, dict[str, np.ndarray]] = {}
+        self._steps: dict[TaskState, int] = {}
+
+    # -- what subclasses implement -------------------------------------------------
+
+    def _select(self, state: TaskState, tables: dict[str, np.ndarray]) -> int:
+        raise NotImplementedError
+
+    def _greedy(self, state: TaskState, tables: dict[str, np.ndarray]) -> int:
+        raise NotImplementedError
+
+    def _update(
+        self,
+        state: TaskState,
+        tables: dict[str, np.ndarray],
+        action: int,
+        reward: float,
+        next_state: TaskState,
+        next_tables: dict[str, np.ndarray] | None,
+    ) -> None:
+        raise NotImplementedError
+
+    # -- the Learner protocol ------------------------------------------------------
+
+    @property
+    def hyperparameters(self) -> dict[str, Any]:
+        """The settings as JSON-ready data (what a saved file rebuilds the learner from)."""
+        return self.settings.to_dict()
+
+    def select(self, state: TaskState, space: ActionSpace) -> int:
+        """Choose an action index for training (may explore)."""
+        state = check_state(state)
+        tables = self._table(state, check_space(state, space))
+        return self._select(state, tables)
+
+    def greedy(self, state: TaskState, space: ActionSpace) -> int:
+        """The best action index by the current estimate; ties broken by the generator."""
+        state = check_state(state)
+        tables = self._table(state, check_space(state, space))
+        return self._greedy(state, tables)
+
+    def update(
+        self,
+        state: TaskState,
+        space: ActionSpace,
+        action: int,
+        reward: float,
+        next_state: TaskState,
+        next_space: ActionSpace | None,
+    ) -> None:
+        """Learn from one transition; this counts as one training step in ``state``."""
+        state = check_state(state)
+        space = check_space(state, space)
+        action = space.check_index(action)
+        reward = check_reward(reward)
+        next_state, next_space = check_next(next_state, next_space)
+        self._check_size(state, space)
+        if next_space is not None:
+            self._check_size(next_state, next_space)
+        tables = self._table(state, space)
+        next_tables = self._table(next_state, next_space) if next_space else None
+        self._update(state, tables, action, reward, next_state, next_tables)
+        self._steps[state] = self._steps.get(state, 0) + 1
+
+    def steps_in(self, state: TaskState) -> int:
+        """Training steps (updates) taken so far in ``state``."""
+        return self._steps.get(TaskState.parse(state), 0)
+
+    def table(self, state: TaskState, field: str) -> np.ndarray | None:
+        """A copy of one array of ``state``'s table (shape (space size,)), or None."""
+        tables = self._tables.get(TaskState.parse(state))
+        if tables is None:
+            return None
+        if field not in tables:
+            names = ", ".join(tables)
+            raise InvalidValueError("field", field, f"one of {names}")
+        return tables[field].copy()
+
+    def state_dict(self) -> dict[str, Any]:
+        """Tables, step counts, generator state and settings, as JSON-ready data."""
+        settings = self.hyperparameters
+        settings.pop("seed", None)  # the generator state below supersedes the seed
+        states: dict[str, Any] = {}
+        for state in sorted(self._tables):
+            entry: dict[str, Any] = {
+                "size": int(next(iter(self._tables[state].values())).size),
+                "steps": self._steps.get(state, 0),
+            }
+            for field, array in self._tables[state].items():
+                entry[field] = array.tolist()
+            states[state.label] = entry
+        return {
+            "settings": settings,
+            "rng": _jsonable(self._rng.bit_generator.state),
+            "states": states,
+        }
+
+    def load_state_dict(self, data: Mapping[str, Any]) -> None:
+        """Restore :meth:`state_dict`'s output; StateFileError if it cannot be used.
+
+        Everything is checked before anything is replaced.
+        """
+        if not isinstance(data, Mapping):
+            raise StateFileError(
+                IN_MEMORY, f"state must be an object, not {type(data).__name__}"
+            )
+        missing = {"settings", "rng", "states"} - set(data)
+        if missing:
+            raise StateFileError(IN_MEMORY, f"state lacks {', '.join(sorted(missing))}")
+        self._check_settings(data["settings"])
+        rng = self._restore_rng(data["rng"])
+        tables, steps = self._restore_tables(data["states"])
+        self._rng, self._tables, self._steps = rng, tables, steps
+
+    # -- helpers -------------------------------------------------------------------
+
+    def _check_size(self, state: TaskState, space: ActionSpace) -> None:
+        tables = self._tables.get(state)
+        if tables is not None:
+            size = next(iter(tables.values())).size
+            if size != space.size:
+                raise SpaceSizeError(state, int(size), space.size)
+
+    def _table(self, state: TaskState, space: ActionSpace) -> dict[str, np.ndarray]:
+        """The arrays of ``state``, created (at their initial values) on first sight."""
+        self._check_size(state, space)
+        tables = self._tables.get(state)
+        if tables is None:
+            tables = {
+                field: np.full(space.size, initial, dtype=_DTYPES[kind])
+                for field, kind, initial in self.table_fields
+            }
+            self._tables[state] = tables
+        return tables
+
+    def _check_settings(self, saved: Any) -> None:
+        own = self.hyperparameters
+        own.pop("seed", None)
+        if not isinstance(saved, Mapping):
+            raise StateFileError(IN_MEMORY, "settings must be an object")
+        if dict(saved) != own:
+            diff = sorted(
+                k for k in set(own) | set(saved) if own.get(k, "?") != saved.get(k, "?")
+            )
+            shown = ", ".join(
+                f"{k}={saved.get(k, '(missing)')!r} (this learner: {own.get(k, '(none)')!r})"
+                for k in diff
+            )
+            raise StateFileError(
+                IN_MEMORY, f"settings differ from this learner's: {shown}"
+            )
+
+    def _restore_rng(self, saved: Any) -> np.random.Generator:
+        rng = np.random.Generator(np.random.PCG64())
+        if not isinstance(saved, Mapping) or saved.get("bit_generator") != "PCG64":
+            raise StateFileError(
+                IN_MEMORY, "rng must be the state of a PCG64 generator"
+            )
+        try:
+            rng.bit_generator.state = dict(saved)
+        except (TypeError, ValueError, KeyError) as exc:
+            raise StateFileError(IN_MEMORY, f"rng state is damaged: {exc}") from exc
+        return rng
+
+    def _restore_tables(
+        self, saved: Any
+    ) -> tuple[dict[TaskState, dict[str, np.ndarray]], dict[TaskState, int]]:
+        if not isinstance(saved, Mapping):
+            raise StateFileError(IN_MEMORY, "states must be an object keyed by s0..s3")
+        tables: dict[TaskState, dict[str, np.ndarray]] = {}
+        steps: dict[TaskState, int] = {}
+        expected_keys = {"size", "steps"} | {f for f, _, _ in self.table_fields}
+        for label, entry in saved.items():
+            try:
+                state = check_state(label)
+            except (InvalidValueError, TerminalStateError) as exc:
+                raise StateFileError(IN_MEMORY, f"bad state {label!r}: {exc}") from exc
+            if not isinstance(entry, Mapping) or set(entry) != expected_keys:
+                raise StateFileError(
+                    IN_MEMORY,
+                    f"{label} must hold exactly {', '.join(sorted(expected_keys))}",
+                )
+            size, count = entry["size"], entry["steps"]
+            if not _is_int(size) or size < 1:
+                raise StateFileError(
+                    IN_MEMORY, f"{label}: size {size!r} is not an integer >= 1"
+                )
+            if not _is_int(count) or count < 0:
+                raise StateFileError(
+                    IN_MEMORY, f"{label}: steps {count!r} is not an integer >= 0"
+                )
+            arrays = {}
+            for field, kind, _ in self.table_fields:
+                arrays[field] = _restore_array(label, field, kind, entry[field], size)
+            tables[state] = arrays
+            steps[state] = int(count)
+        return tables, steps
+
+
+_DTYPES = {"float": np.float64, "int": np.int64}
+
+
+def _is_int(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _restore_array(
+    label: str, field: str, kind: str, values: Any, size: int
+) -> np.ndarray:
+    """One saved table array, checked for length, type and finiteness."""
+    if not isinstance(values, list) or len(values) != size:
+        got = len(values) if isinstance(values, list) else type(values).__name__
+        raise StateFileError(
+            IN_MEMORY, f"{label}.{field} must be a list of {size} numbers (got {got})"
+        )
+    if kind == "int":
+        if not all(_is_int(v) and v >= 0 for v in values):
+            raise StateFileError(IN_MEMORY, f"{label}.{field} must hold integers >= 0")
+    elif not all(
+        isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+        for v in values
+    ):
+        raise StateFileError(IN_MEMORY, f"{label}.{field} must hold finite numbers")
+    return np.array(values, dtype=_DTYPES[kind])
+
+
+def _jsonable(value: Any) -> Any:
+    """Plain Python containers and scalars (numpy's generator state uses ints and dicts)."""
+    if isinstance(value, Mapping):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, np.floating):
+        return float(value)
+    return value
