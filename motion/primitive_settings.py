@@ -1,0 +1,147 @@
+"""Settings of the eight primitives: heights, depths, speeds, in the table frame.
+
+Every height here is measured from the table plane (``cell.table_z_m``), not
+from the robot base, so the same settings hold wherever the table sits.
+
+The defaults come from the authors' public code (see ``docs/primitives-and-safety.md``):
+their numbers are absolute z in their base frame, with their table top at
+about 0.25 m. Subtracting that table height gives the table-frame values:
+
+* approach height 0.35 m  -> 0.10 m above the table (``approach_height_m``);
+* grasp heights 0.26-0.28 m -> 0.01-0.03 m above the table
+  (``grasp_height_m`` 0.01 for both layers; one layer, SCRATCH and CLOSE,
+  goes to the measured bag surface instead, 0.03 m being its typical height);
+* waiting pose (0, -0.55, 0.6) m -> 0.35 m above the table; the project starts
+  every plan from a joint configuration instead (the model's home pose, or the
+  measured joint state), because a Cartesian waiting pose leaves the redundant
+  degree of freedom open.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, fields, replace
+from pathlib import Path
+from typing import Any
+
+from plugins.errors import ConfigError, InvalidValueError
+
+
+@dataclass(frozen=True)
+class PrimitiveSettings:
+    """Parameters of the primitives' Cartesian segments (metres, table frame).
+
+    Attributes:
+        approach_height_m: TCP height of the approach pose above the table
+            (authors: 0.35 m base frame = 0.10 m above their table).
+        min_approach_gap_m: The approach pose is at least this far above the
+            target point (a tall object raises the approach).
+        grasp_height_m: Fingertip height above the table when GRASP closes on
+            both layers (authors: 0.26 m base frame = 0.01 m above the table).
+        surface_offset_m: Fingertips stop this far above the measured bag
+            surface in SCRATCH and CLOSE (one layer); 0 = on the surface.
+        contact_slack_m: Extra clearance kept above the cell's contact margin
+            for fingertip targets, so sampling and tracking never touch it.
+        rise_height_m: Fingertip height above the table where the contact
+            phase ends after the gripper closed (the start of free motion).
+        drag_height_m: Fingertip height above the table during DRAG ("low over
+            the table"); raised to the free-motion floor if set lower.
+        pick_depth_m: PICK closes this far below the top of the object.
+        transfer_height_m: Fingertip height above the table while carrying
+            the object from PICK to PLACE.
+        place_height_m: PLACE opens with the fingertips this far above the
+            placing point (the object drops the last few centimetres).
+        retreat_height_m: After a release, the TCP rises this far.
+        min_lift_height_m: LIFT heights below this (above the table) are
+            rejected as bad input.
+        free_slack_m: Extra clearance above the free-motion floor (spheres
+            above the table plus the table margin) for non-contact targets.
+        contact_speed_factor: Speed scaling factor of the contact segments
+            (descend, rise), relative to the plan's speed scaling.
+        return_to_start: End each plan with a joint-space move back to the
+            start configuration (the waiting pose), as the authors did.
+        carry_returns: Whether CARRY, too, returns to the start (default no:
+            the bag is held at the carry pose for the success check).
+        gripper_open: Opening (0..1) commanded by open events.
+        gripper_close: Opening (0..1) commanded by close events; None = fully.
+    """
+
+    approach_height_m: float = 0.10
+    min_approach_gap_m: float = 0.05
+    grasp_height_m: float = 0.01
+    surface_offset_m: float = 0.0
+    contact_slack_m: float = 0.002
+    rise_height_m: float = 0.06
+    drag_height_m: float = 0.04
+    pick_depth_m: float = 0.02
+    transfer_height_m: float = 0.15
+    place_height_m: float = 0.05
+    retreat_height_m: float = 0.10
+    min_lift_height_m: float = 0.05
+    free_slack_m: float = 0.005
+    contact_speed_factor: float = 0.5
+    return_to_start: bool = True
+    carry_returns: bool = False
+    gripper_open: float = 1.0
+    gripper_close: float | None = None
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name.endswith("_m"):
+                if (
+                    not isinstance(value, int | float)
+                    or isinstance(value, bool)
+                    or not math.isfinite(value)
+                ):
+                    raise InvalidValueError(f.name, value, "a finite length in metres")
+                if value < 0:
+                    raise InvalidValueError(f.name, value, "a length >= 0 m")
+        if not (0.0 < float(self.contact_speed_factor) <= 1.0):
+            raise InvalidValueError(
+                "contact_speed_factor", self.contact_speed_factor, "a factor in (0, 1]"
+            )
+        if not (0.0 <= float(self.gripper_open) <= 1.0):
+            raise InvalidValueError("gripper_open", self.gripper_open, "0..1")
+        if self.gripper_close is not None and not (
+            0.0 <= float(self.gripper_close) <= 1.0
+        ):
+            raise InvalidValueError("gripper_close", self.gripper_close, "0..1 or None")
+
+    def with_values(self, **values: Any) -> PrimitiveSettings:
+        """A copy with some values replaced (validated again)."""
+        return replace(self, **values)
+
+
+def load_primitive_settings(
+    path: str | Path | None = None, section: str = "primitives"
+) -> PrimitiveSettings:
+    """Read ``[primitives]`` from a TOML file; defaults for missing keys.
+
+    Raises:
+        ConfigError: unreadable file, unknown key or a bad value.
+    """
+    if path is None:
+        return PrimitiveSettings()
+    source = str(path)
+    try:
+        with open(path, "rb") as fh:
+            data = tomllib.load(fh)
+    except OSError as exc:
+        raise ConfigError(source, f"cannot read: {exc.strerror or exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(source, f"not valid TOML: {exc}") from None
+    table = data.get(section, {})
+    if not isinstance(table, dict):
+        raise ConfigError(source, "expected a table", key=section)
+    known = {f.name for f in fields(PrimitiveSettings)}
+    unknown = sorted(set(table) - known)
+    if unknown:
+        raise ConfigError(
+            source, f"unknown keys {unknown}; known: {sorted(known)}", key=section
+        )
+    try:
+        return PrimitiveSettings(**table)
+    except InvalidValueError as exc:
+        raise ConfigError(source, str(exc), key=f"{section}.{exc.name}") from None
