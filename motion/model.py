@@ -149,7 +149,6 @@ class RobotModel:
         home_q: NDArray[np.float64],
     ) -> None:
         self.model = model
-        self.data = model.createData()
         self.cell = cell
         self.n_joints = N_JOINTS
         self.joint_names = JOINT_NAMES
@@ -208,6 +207,8 @@ class RobotModel:
             np.arange(N_JOINTS)[None, :] < self._sphere_parent[:, None]
         ).astype(float)
         self.finger_index = np.flatnonzero(self.sphere_is_finger)
+        self._tcp_joint = flange.parentJoint
+        self._prepare_fast_path()
 
     @classmethod
     def load(
@@ -300,13 +301,25 @@ class RobotModel:
         return m
 
     # -- the fast path of the controller --------------------------------------
+    def _prepare_fast_path(self) -> None:
+        """Index tables so one FK pass gives every centre with two numpy calls."""
+        n_s = len(self.spheres)
+        n_j = len(self._joint_ids)
+        # stacked joint placements H (4*J, 4) @ local centres (4, S) -> (4*J, S);
+        # sphere s reads rows 4*slot(s) + 0..2 of column s
+        rows = 4 * self._parent_slot[:, None] + np.arange(3)[None, :]  # (S, 3)
+        self._center_take = (rows * n_s + np.arange(n_s)[:, None]).ravel()
+        self._local_t = np.ascontiguousarray(self._sphere_local_h.T)  # (4, S)
+        self._n_stack = n_j
+        self._jz_coef = np.ones(
+            (n_s, 3)
+        )  # rows [1, y, -x]: z velocity from [v_z, w_x, w_y]
+        self._tcp_h = self.tcp_in_joint.homogeneous
+
     def _centers(self) -> NDArray[np.float64]:
-        h = np.array(
-            [self.data.oMi[j].homogeneous for j in self._joint_ids]
-        )  # (J, 4, 4)
-        return np.einsum(
-            "sij,sj->si", h[self._parent_slot, :3, :], self._sphere_local_h
-        )
+        o = self.data.oMi
+        stacked = np.concatenate([o[j].homogeneous for j in self._joint_ids])
+        return (stacked @ self._local_t).take(self._center_take).reshape(-1, 3)
 
     def kinematics(self, q: NDArray) -> Kinematics:
         """TCP pose and Jacobian, sphere centres and z-Jacobians from one FK pass.
@@ -316,13 +329,12 @@ class RobotModel:
         m, d = self.model, self.data
         pin.computeJointJacobians(m, d, q)
         centers = self._centers()
-        jw = d.J  # (6, 7) world frame: column k = [v_k; w_k] at the base origin
-        # z velocity of point p from joint k: v_kz + (w_k x p)_z = v_kz + w_kx p_y - w_ky p_x
-        jz = (
-            jw[2][None, :]
-            + jw[3][None, :] * centers[:, 1:2]
-            - jw[4][None, :] * centers[:, 0:1]
-        ) * self._sphere_mask
-        tcp = pin.updateFramePlacement(m, d, self.tcp_frame_id).homogeneous
+        coef = self._jz_coef
+        coef[:, 1] = centers[:, 1]
+        coef[:, 2] = -centers[:, 0]
+        # d.J is the world-frame Jacobian: column k = [v_k; w_k] at the base origin, so
+        # the z velocity of a point p from joint k is v_kz + w_kx p_y - w_ky p_x
+        jz = (coef @ d.J[2:5]) * self._sphere_mask
+        tcp = d.oMi[self._tcp_joint].homogeneous @ self._tcp_h
         jt = pin.getFrameJacobian(m, d, self.tcp_frame_id, pin.LOCAL_WORLD_ALIGNED)
         return Kinematics(tcp, jt, centers, jz)

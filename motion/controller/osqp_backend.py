@@ -1,0 +1,163 @@
+"""The ``osqp`` backend: one persistent OSQP problem, updated and warm-started every tick.
+
+The sparsity pattern is fixed at construction: the upper triangle of the dense
+7 x 7 cost matrix, and a constraint matrix of a 7 x 7 identity (the joint step
+box) over the S x 7 sphere z-Jacobians, keeping only entries the serial chain
+can make non-zero (joint k moves a sphere on link j only if k < j). Every tick
+writes new values into that pattern (``update(Px=, Ax=, q=, l=, u=)``) and
+solves from the previous solution.
+
+Tolerances: ``eps_abs`` 1e-5 with ``eps_rel`` 0 bounds every row's residual by
+1e-5 (no polishing needed); the sphere rows are tightened by
+``ROW_TIGHTENING_M`` so they hold exactly, and the step is clipped into its box
+afterwards, so the hard rows hold to well under 1e-6.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+import osqp
+import scipy.sparse as sp
+from numpy.typing import NDArray
+
+from motion.cell import Cell
+from motion.controller.base import CartesianController, ControllerSettings
+from motion.model import RobotModel
+
+log = logging.getLogger(__name__)
+
+#: Sphere rows are asked to hold this much better than needed (3 x eps_abs).
+ROW_TIGHTENING_M = 3e-5
+#: Post-solve acceptance tolerance of the sphere rows (on the untightened bound).
+ROW_TOLERANCE = 1e-6
+OSQP_SETTINGS = {
+    "verbose": False,
+    "eps_abs": 1e-5,
+    "eps_rel": 0.0,
+    "polishing": False,
+    "warm_starting": True,
+    "adaptive_rho": True,
+    "adaptive_rho_interval": 25,
+    "check_termination": 5,
+    "max_iter": 400,
+    "scaling": 0,
+}
+_SOLVED = ("solved", "solved inaccurate")
+
+
+class OsqpController(CartesianController):
+    """Cartesian QP controller on a persistent ``osqp.OSQP`` problem."""
+
+    name = "osqp"
+
+    def __init__(
+        self, model: RobotModel, cell: Cell, settings: ControllerSettings
+    ) -> None:
+        super().__init__(model, cell, settings)
+        n = model.n_joints
+        n_s = len(model.spheres)
+        self._n, self._n_s = n, n_s
+        iu = np.triu_indices(n)
+        # CSC of the upper triangle: column j holds rows 0..j, in that order
+        order = np.lexsort((iu[0], iu[1]))
+        self._p_rows, self._p_cols = iu[0][order], iu[1][order]
+        p_pattern = sp.csc_matrix(
+            (np.ones(len(self._p_rows)), (self._p_rows, self._p_cols)), shape=(n, n)
+        )
+        mask = model._sphere_mask.astype(bool)  # (S, 7)
+        a_rows, a_cols = [], []
+        for k in range(n):
+            a_rows.append(k)
+            a_cols.append(k)
+            for s in np.flatnonzero(mask[:, k]):
+                a_rows.append(n + s)
+                a_cols.append(k)
+        a_rows_arr, a_cols_arr = np.array(a_rows), np.array(a_cols)
+        a_pattern = sp.csc_matrix(
+            (np.ones(len(a_rows_arr)), (a_rows_arr, a_cols_arr)), shape=(n + n_s, n)
+        )
+        a_pattern.sort_indices()
+        # where each pattern entry's value comes from: identity (1.0) or Jz[s, k]
+        coo_r = np.repeat(
+            np.arange(n), np.diff(a_pattern.indptr)
+        )  # column of each entry
+        rows = a_pattern.indices
+        self._ax = np.ones(a_pattern.nnz)
+        self._ax_jz_slots = np.flatnonzero(rows >= n)
+        self._ax_jz_src = (rows[self._ax_jz_slots] - n, coo_r[self._ax_jz_slots])
+        self._l = np.zeros(n + n_s)
+        self._u = np.full(n + n_s, osqp.constant("OSQP_INFTY"))
+        self._diag_reg = settings.damping + settings.posture_weight
+        self._solver = osqp.OSQP()
+        self._solver.setup(
+            p_pattern,
+            np.zeros(n),
+            a_pattern,
+            np.full(n + n_s, -1.0),
+            np.full(n + n_s, 1.0),
+            **OSQP_SETTINGS,
+        )
+        self._posture_c = np.zeros(n)
+        self._p_take = self._p_rows * n + self._p_cols
+        # the wrapper's update()/solve() cost ~20 us of Python per tick; the
+        # extension object underneath takes the same arrays directly
+        self._ext = self._solver._solver
+        ext_mod = self._solver.ext
+        self._ok_status = (
+            ext_mod.osqp_status_type.OSQP_SOLVED,
+            ext_mod.osqp_status_type.OSQP_SOLVED_INACCURATE,
+        )
+
+    def reset(self, q: NDArray) -> None:
+        """Set the configuration and clear the warm start."""
+        super().reset(q)
+        self._solver.warm_start(x=np.zeros(self._n), y=np.zeros(self._n + self._n_s))
+
+    def step(self, target: NDArray, contact: bool = False) -> NDArray[np.float64]:
+        """One QP tick towards ``target`` (see :class:`CartesianController`)."""
+        s = self.settings
+        q = self.q
+        n = self._n
+        kin = self.model.kinematics(q)
+        p_des, r_des = self.resolve_target(target)
+        jt, v, w = self.task_rows(kin, p_des, r_des)
+        jw = jt * w[:, None]
+        # cost 1/2 dq' P dq + c' dq, from ||J dq - v||_W^2 + damping + posture terms
+        p_mat = jt.T @ jw
+        p_mat.flat[:: n + 1] += self._diag_reg
+        c = self._posture_c
+        np.multiply(self.posture_q - q, -s.posture_weight * s.posture_gain, out=c)
+        c -= v @ jw
+        lo, hi = self.step_bounds(q)
+        rhs = self.damper_rhs(kin, contact)
+        jz = kin.sphere_jz
+        ax = self._ax
+        ax[self._ax_jz_slots] = jz[self._ax_jz_src]
+        l, u = self._l, self._u
+        l[:n] = lo
+        u[:n] = hi
+        np.add(rhs, ROW_TIGHTENING_M, out=l[n:])
+        ext = self._ext
+        ext.update_data_vec(q=c, l=l, u=u)
+        ext.update_data_mat(P_x=p_mat.take(self._p_take), P_i=None, A_x=ax, A_i=None)
+        ext.solve()
+        info = ext.info
+        status_val = info.status_val
+        ok = status_val in self._ok_status
+        if ok:
+            dq = np.clip(ext.solution.x, lo, hi)
+            worst = float((jz @ dq - rhs).min())
+            ok = worst >= -ROW_TOLERANCE and bool(np.isfinite(worst))
+            status = "solved" if ok else f"sphere row violated by {-worst:.3g} m"
+        else:
+            status = str(info.status)
+        if not ok:
+            # standing still keeps every row that held before this tick
+            log.debug("osqp tick rejected (%s); holding still", status)
+            dq = np.zeros(n)
+        si = self.info
+        si.ok, si.status, si.iterations = ok, status, int(info.iter)
+        self.q = q + dq
+        return dq
