@@ -135,12 +135,12 @@ class OsqpController(CartesianController):
         jz = kin.sphere_jz
         ax = self._ax
         ax[self._ax_jz_slots] = jz[self._ax_jz_src]
-        l, u = self._l, self._u
-        l[:n] = lo
-        u[:n] = hi
-        np.add(rhs, ROW_TIGHTENING_M, out=l[n:])
+        lower, upper = self._l, self._u
+        lower[:n] = lo
+        upper[:n] = hi
+        np.add(rhs, ROW_TIGHTENING_M, out=lower[n:])
         ext = self._ext
-        ext.update_data_vec(q=c, l=l, u=u)
+        ext.update_data_vec(q=c, l=lower, u=upper)
         ext.update_data_mat(P_x=p_mat.take(self._p_take), P_i=None, A_x=ax, A_i=None)
         ext.solve()
         info = ext.info
