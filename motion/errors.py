@@ -144,3 +144,27 @@ class GripperError(DriverError):
         self.reason = reason
         self.status = status
         super().__init__(f"gripper: {reason}")
+
+
+class GoalTimeoutError(DriverError):
+    """A trajectory goal produced no result (or no feedback) in time; it was cancelled."""
+
+    def __init__(self, what: str, waited_s: float, limit_s: float) -> None:
+        self.what = what
+        self.waited_s = waited_s
+        self.limit_s = limit_s
+        super().__init__(
+            f"{what}: nothing after {waited_s:.3g} s (limit {limit_s:.3g} s); goal cancelled"
+        )
+
+
+class WorkspaceViolationError(DriverError):
+    """A plan leaves the configured workspace box; nothing was moved."""
+
+    def __init__(self, segment: str, point_m: Sequence[float], box: Any) -> None:
+        self.segment = segment
+        self.point_m = [float(v) for v in point_m]
+        self.box = box
+        super().__init__(
+            f"segment {segment!r} reaches TCP {self.point_m} m, outside the workspace box {box}; refusing to move"
+        )

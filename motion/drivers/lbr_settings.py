@@ -1,0 +1,173 @@
+"""Settings of the lbr-stack arm driver, with their defaults in one place.
+
+Loadable from TOML (a ``[driver]`` table, or the top level)::
+
+    [driver]
+    host = "192.168.1.10"
+    port = 9090
+    speed_scale = 0.5
+    start_tolerance_rad = 0.02
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import Any
+
+from motion.drivers.watchdog import WatchdogLimits
+from plugins.errors import ConfigError, InvalidValueError
+
+LBR_JOINT_NAMES: tuple[str, ...] = tuple(f"lbr_A{i}" for i in range(1, 8))
+TRANSPORTS = ("rosbridge", "rclpy", "auto")
+
+
+@dataclass(frozen=True)
+class LbrRos2Settings:
+    """How to reach the lbr stack and how carefully to drive it.
+
+    Attributes:
+        host: The robot PC running rosbridge_server (rosbridge transport).
+        port: rosbridge's WebSocket port.
+        transport: "rosbridge", "rclpy", or "auto" (rclpy when importable).
+        joint_names: The controller's joint names, in the plan's joint order.
+        action_name: The FollowJointTrajectory action.
+        joint_states_topic: sensor_msgs/JointState topic.
+        connect_timeout_s: Longest wait for the connection.
+        first_state_timeout_s: Longest wait for the first joint state.
+        start_tolerance_rad: Largest |measured - plan start| per joint before moving.
+        goal_tolerance_rad: Largest |measured - plan end| per joint after a segment.
+        speed_scale: Extra slow-down on top of the plan, in (0, 1]: times are
+            stretched by 1 / speed_scale (velocities scale by it, accelerations
+            by its square), which keeps every checked limit.
+        workspace_min_m: Lower corner of the TCP box (None: no box check).
+        workspace_max_m: Upper corner of the TCP box.
+        stale_state_s, feedback_timeout_s, accept_timeout_s,
+        max_tracking_error_rad, tracking_lag_s: Watchdog bounds (see
+            :class:`~motion.drivers.watchdog.WatchdogLimits`).
+        result_margin_s: Time past the trajectory's end to wait for the result.
+        cancel_timeout_s: Longest wait for a cancel to be confirmed.
+        still_velocity_rad_s: Below this joint speed the arm counts as stopped.
+        max_point_rate_hz: Trajectory points sent per second at most.
+        poll_period_s: The driver loop's period.
+        reconnect_to_stop: After a dropped connection, reconnect once to cancel.
+    """
+
+    host: str = "127.0.0.1"
+    port: int = 9090
+    transport: str = "rosbridge"
+    joint_names: tuple[str, ...] = LBR_JOINT_NAMES
+    action_name: str = "/lbr/joint_trajectory_controller/follow_joint_trajectory"
+    joint_states_topic: str = "/lbr/joint_states"
+    connect_timeout_s: float = 3.0
+    first_state_timeout_s: float = 2.0
+    start_tolerance_rad: float = 0.02
+    goal_tolerance_rad: float = 0.02
+    speed_scale: float = 1.0
+    workspace_min_m: tuple[float, float, float] | None = None
+    workspace_max_m: tuple[float, float, float] | None = None
+    stale_state_s: float = 0.25
+    feedback_timeout_s: float = 0.5
+    accept_timeout_s: float = 1.0
+    max_tracking_error_rad: float = 0.08
+    tracking_lag_s: float = 0.2
+    result_margin_s: float = 2.0
+    cancel_timeout_s: float = 2.0
+    still_velocity_rad_s: float = 0.01
+    max_point_rate_hz: float = 100.0
+    poll_period_s: float = 0.01
+    reconnect_to_stop: bool = True
+
+    def __post_init__(self) -> None:
+        if self.transport not in TRANSPORTS:
+            raise InvalidValueError(
+                "transport", self.transport, f"one of {', '.join(TRANSPORTS)}"
+            )
+        if not 1 <= int(self.port) <= 65535:
+            raise InvalidValueError("port", self.port, "a TCP port 1..65535")
+        names = tuple(str(n) for n in self.joint_names)
+        if not names or len(set(names)) != len(names):
+            raise InvalidValueError(
+                "joint_names", self.joint_names, "distinct joint names"
+            )
+        object.__setattr__(self, "joint_names", names)
+        if not 0.0 < self.speed_scale <= 1.0:
+            raise InvalidValueError(
+                "speed_scale", self.speed_scale, "a fraction in (0, 1]"
+            )
+        for key in (
+            "connect_timeout_s",
+            "first_state_timeout_s",
+            "start_tolerance_rad",
+            "goal_tolerance_rad",
+            "stale_state_s",
+            "feedback_timeout_s",
+            "accept_timeout_s",
+            "max_tracking_error_rad",
+            "result_margin_s",
+            "cancel_timeout_s",
+            "max_point_rate_hz",
+            "poll_period_s",
+        ):
+            if not float(getattr(self, key)) > 0.0:
+                raise InvalidValueError(key, getattr(self, key), "a positive number")
+        box = (self.workspace_min_m, self.workspace_max_m)
+        if (box[0] is None) != (box[1] is None):
+            raise InvalidValueError(
+                "workspace_max_m", box[1], "both corners of the box, or neither"
+            )
+        if box[0] is not None:
+            lo = tuple(float(v) for v in box[0])
+            hi = tuple(float(v) for v in box[1])
+            if (
+                len(lo) != 3
+                or len(hi) != 3
+                or not all(a < b for a, b in zip(lo, hi, strict=True))
+            ):
+                raise InvalidValueError(
+                    "workspace_min_m", box, "corners (x, y, z) with min < max"
+                )
+            object.__setattr__(self, "workspace_min_m", lo)
+            object.__setattr__(self, "workspace_max_m", hi)
+
+    @property
+    def watchdog(self) -> WatchdogLimits:
+        """The watchdog's bounds."""
+        return WatchdogLimits(
+            stale_state_s=self.stale_state_s,
+            feedback_timeout_s=self.feedback_timeout_s,
+            accept_timeout_s=self.accept_timeout_s,
+            max_tracking_error_rad=self.max_tracking_error_rad,
+            tracking_lag_s=self.tracking_lag_s,
+        )
+
+
+def settings_from_dict(data: dict[str, Any], source: str = "<dict>") -> LbrRos2Settings:
+    """Settings from a mapping (a ``driver`` table is used if present)."""
+    if isinstance(data.get("driver"), dict):
+        data = data["driver"]
+    known = {f.name for f in fields(LbrRos2Settings)}
+    unknown = sorted(set(data) - known)
+    if unknown:
+        raise ConfigError(
+            source, f"unknown key (known: {', '.join(sorted(known))})", unknown[0]
+        )
+    kwargs = dict(data)
+    for key in ("joint_names", "workspace_min_m", "workspace_max_m"):
+        if key in kwargs and kwargs[key] is not None:
+            kwargs[key] = tuple(kwargs[key])
+    try:
+        return LbrRos2Settings(**kwargs)
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(source, str(exc)) from exc
+
+
+def load_settings(path: str | Path) -> LbrRos2Settings:
+    """Settings from a TOML file."""
+    p = Path(path)
+    try:
+        data = tomllib.loads(p.read_text())
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise ConfigError(str(p), f"cannot read: {exc}") from exc
+    return settings_from_dict(data, source=str(p))
