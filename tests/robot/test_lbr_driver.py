@@ -87,7 +87,7 @@ def test_speed_scale_stretches_the_goal(rosbridge):
     driver = driver_for(server, speed_scale=0.5)
     try:
         t0 = time.monotonic()
-        driver.execute(small_plan(segments=1, duration_s=0.3))
+        driver.execute(small_plan(segments=1, duration_s=0.3, delta_rad=0.05))
         took = time.monotonic() - t0
     finally:
         driver.close()
@@ -276,7 +276,7 @@ def test_fault_no_result(rosbridge):
         with pytest.raises(
             GoalTimeoutError, match="trajectory result of segment 'seg0'"
         ):
-            driver.execute(small_plan(duration_s=0.3))
+            driver.execute(small_plan(duration_s=0.3, delta_rad=0.05))
     finally:
         driver.close()
     assert_stopped(server, cancelled=True)
