@@ -1,0 +1,147 @@
+"""Pose-point layouts in pixel space: grids over the bag, edge points, drag
+targets, placing points. The pipeline deprojects them to the base frame.
+
+The bag's frame is its minimum-area rectangle (cv2.minAreaRect), corners
+ordered clockwise in the image from the one nearest the rectangle's top-left
+direction, so index 0 is the top-left cell and indices run row by row. Grid
+points are cell centres; a point that falls off a non-rectangular outline is
+pulled toward the centroid until it is on the bag.
+"""
+
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+
+from plugins.errors import InvalidValueError
+
+
+def ordered_corners(points_px: np.ndarray) -> np.ndarray:
+    """(4, 2) corners of the minimum-area rectangle around ``points_px``, ordered
+    top-left, top-right, bottom-right, bottom-left (clockwise in the image).
+    """
+    pts = np.asarray(points_px, dtype=np.float32).reshape(-1, 2)
+    if len(pts) == 0:
+        raise InvalidValueError("points_px", 0, "at least one point")
+    box = cv2.boxPoints(cv2.minAreaRect(pts)).astype(float)
+    centre = box.mean(axis=0)
+    angle = np.arctan2(box[:, 1] - centre[1], box[:, 0] - centre[0])
+    order = np.argsort(angle)  # increasing atan2 = clockwise with v pointing down
+    box = box[order]
+    angle = angle[order]
+    start = int(np.argmin(np.abs(np.angle(np.exp(1j * (angle + 3 * math.pi / 4))))))
+    return np.roll(box, -start, axis=0)
+
+
+def quad_grid(
+    corners_px: np.ndarray, rows: int, cols: int, scale: float = 1.0
+) -> np.ndarray:
+    """(rows*cols, 2) cell centres of a quadrilateral, row-major from corner 0.
+
+    ``scale`` < 1 shrinks the grid toward the quadrilateral's centre.
+    """
+    if rows < 1 or cols < 1:
+        raise InvalidValueError("grid size", (rows, cols), "rows, cols >= 1")
+    c0, c1, _c2, c3 = (np.asarray(c, float) for c in corners_px)
+    s = (np.arange(cols) + 0.5) / cols
+    t = (np.arange(rows) + 0.5) / rows
+    pts = c0 + s[None, :, None] * (c1 - c0) + t[:, None, None] * (c3 - c0)
+    pts = pts.reshape(-1, 2)
+    if scale != 1.0:
+        centre = np.asarray(corners_px, float).mean(axis=0)
+        pts = centre + scale * (pts - centre)
+    return pts
+
+
+def pull_inside(
+    points_px: np.ndarray,
+    contour_px: np.ndarray,
+    anchor_px: tuple[float, float],
+    steps: int = 12,
+) -> np.ndarray:
+    """Move each point outside ``contour_px`` toward ``anchor_px`` until inside.
+
+    A bisection on the segment anchor -> point keeps the farthest position on
+    the bag (the anchor, the bag centroid, is assumed on the bag).
+    """
+    contour = np.asarray(contour_px, dtype=np.float32).reshape(-1, 1, 2)
+    anchor = np.asarray(anchor_px, float)
+    out = np.array(points_px, dtype=float).reshape(-1, 2)
+    for idx, p in enumerate(out):
+        if cv2.pointPolygonTest(contour, (float(p[0]), float(p[1])), False) >= 0:
+            continue
+        lo, hi = 0.0, 1.0
+        for _ in range(steps):
+            mid = (lo + hi) / 2
+            q = anchor + mid * (p - anchor)
+            if cv2.pointPolygonTest(contour, (float(q[0]), float(q[1])), False) >= 0:
+                lo = mid
+            else:
+                hi = mid
+        out[idx] = anchor + lo * (p - anchor)
+    return out
+
+
+def nearest_side(
+    corners_px: np.ndarray, target_px: np.ndarray
+) -> tuple[int, np.ndarray, np.ndarray]:
+    """The side (index k: corners k -> k+1) whose midpoint is nearest ``target_px``."""
+    corners = np.asarray(corners_px, float)
+    mids = (corners + np.roll(corners, -1, axis=0)) / 2
+    k = int(np.argmin(np.linalg.norm(mids - np.asarray(target_px, float), axis=1)))
+    return k, corners[k], corners[(k + 1) % 4]
+
+
+def edge_points(
+    corners_px: np.ndarray, target_px: np.ndarray, n: int, inset_frac: float
+) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """``n`` points along the rectangle side nearest ``target_px``, inset inward.
+
+    Returns the points (n, 2) and the side's geometry: ``a``, ``b`` (ends),
+    ``mid``, ``inward`` (unit normal into the bag), ``along`` (unit, a -> b),
+    ``depth_px`` (the bag's extent along ``inward``), ``length_px``.
+    """
+    corners = np.asarray(corners_px, float)
+    _k, a, b = nearest_side(corners, target_px)
+    centre = corners.mean(axis=0)
+    mid = (a + b) / 2
+    length = float(np.linalg.norm(b - a))
+    along = (b - a) / max(length, 1e-9)
+    inward = np.array([-along[1], along[0]])
+    if np.dot(centre - mid, inward) < 0:
+        inward = -inward
+    depth = 2.0 * float(np.dot(centre - mid, inward))
+    s = (np.arange(n) + 0.5) / n
+    pts = a + s[:, None] * (b - a) + inward * depth * inset_frac
+    side = {
+        "a": a,
+        "b": b,
+        "mid": mid,
+        "inward": inward,
+        "along": along,
+        "depth_px": np.array(depth),
+        "length_px": np.array(length),
+    }
+    return pts, side
+
+
+def drag_targets(
+    side: dict[str, np.ndarray],
+    depth_fracs: tuple[float, ...],
+    lateral_fracs: tuple[float, ...],
+) -> np.ndarray:
+    """Targets across the bag from the opening edge, row-major (depth, lateral).
+
+    Target = edge midpoint + inward * bag depth * f + along * edge length * g,
+    for f in ``depth_fracs`` and g in ``lateral_fracs``.
+    """
+    f = np.asarray(depth_fracs, float)[:, None, None]
+    g = np.asarray(lateral_fracs, float)[None, :, None]
+    pts = (
+        side["mid"]
+        + side["inward"] * float(side["depth_px"]) * f
+        + side["along"] * float(side["length_px"]) * g
+    )
+    return pts.reshape(-1, 2)
