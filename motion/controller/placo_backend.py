@@ -18,6 +18,7 @@ import logging
 import re
 
 import numpy as np
+import pinocchio as pin
 import placo
 from numpy.typing import NDArray
 
@@ -121,13 +122,16 @@ class PlacoController(CartesianController):
         kin = self.model.kinematics(q)
         p_des, r_des = self.resolve_target(target)
         _, v, _ = self.task_rows(kin, p_des, r_des)
-        p_now = kin.tcp_pose[:3, 3]
-        self._pos.target_world = p_now + v[:3]
+        pose = kin.tcp_pose
+        # the same per-tick subgoals as the osqp rows (placo tasks ask for the whole error)
+        self._pos.target_world = pose[:3, 3] + v[:3]
         if r_des is not None:
             self._use("ori")
-            self._ori.R_world_frame = r_des
+            self._ori.R_world_frame = pin.exp3(v[3:6]) @ pose[:3, :3]
         elif s.orientation == "down":
             self._use("axis")
+            w_world = pose[:3, :2] @ v[3:5]  # the tilt asked for, base frame
+            self._axis.targetAxis_world = pin.exp3(w_world) @ pose[:3, 2]
         sub = q + s.posture_gain * (self.posture_q - q)
         self._posture.set_joints(
             dict(zip(self.model.joint_names, sub.tolist(), strict=True))
