@@ -139,7 +139,7 @@ def time_path(
     if not math.isfinite(duration) or duration <= 0.0:
         raise TimingError(f"non-positive duration {duration}")
     dt = 1.0 / rate
-    n = int(math.floor(duration / dt + 1e-9))
+    n = math.floor(duration / dt + 1e-9)
     t = np.arange(n + 1) * dt
     if duration - t[-1] > 1e-9:
         t = np.append(t, duration)
