@@ -12,7 +12,7 @@ import dataclasses
 
 import numpy as np
 
-from learners.base import LearnerSettings, TabularLearner
+from learners.base import TabularLearner
 from learners.exploration import (
     argmax_random_tie,
     current_epsilon,
@@ -20,6 +20,7 @@ from learners.exploration import (
     validate_epsilon,
     validate_steps_per_state,
 )
+from learners.settings import LearnerSettings
 from plugins.states import TaskState
 
 

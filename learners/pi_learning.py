@@ -22,7 +22,7 @@ import dataclasses
 
 import numpy as np
 
-from learners.base import LearnerSettings, TabularLearner
+from learners.base import TabularLearner
 from learners.exploration import (
     SCHEDULE,
     argmax_random_tie,
@@ -31,6 +31,7 @@ from learners.exploration import (
     validate_epsilon,
     validate_steps_per_state,
 )
+from learners.settings import LearnerSettings
 from plugins.errors import expect_choice
 from plugins.states import TaskState
 

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from learners.base import LearnerSettings, TabularLearner
+from learners.base import TabularLearner
 from learners.exploration import (
     SCHEDULE,
     argmax_random_tie,
@@ -25,6 +25,7 @@ from learners.exploration import (
     validate_epsilon,
     validate_steps_per_state,
 )
+from learners.settings import LearnerSettings
 from plugins.errors import InvalidValueError
 from plugins.states import TaskState
 

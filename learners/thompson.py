@@ -33,8 +33,9 @@ from typing import Any
 
 import numpy as np
 
-from learners.base import LearnerSettings, TabularLearner
+from learners.base import TabularLearner
 from learners.exploration import argmax_random_tie
+from learners.settings import LearnerSettings
 from plugins.errors import InvalidValueError
 from plugins.states import TaskState
 

@@ -15,8 +15,9 @@ import numbers
 
 import numpy as np
 
-from learners.base import LearnerSettings, TabularLearner
+from learners.base import TabularLearner
 from learners.exploration import argmax_random_tie
+from learners.settings import LearnerSettings
 from plugins.errors import InvalidValueError
 from plugins.states import TaskState
 
