@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -96,6 +96,10 @@ class JointPath:
     min_clearance_m: float = math.inf
     segments: list[int] = field(default_factory=list)
 
+    def __iter__(self) -> Iterator[NDArray[np.float64]]:
+        """Unpack as ``q_rad, tcp_m``."""
+        return iter((self.q_rad, self.tcp_m))
+
     @property
     def q_end(self) -> NDArray[np.float64]:
         """(7,) last configuration, radians."""
@@ -167,28 +171,41 @@ def _diagnose(
 def servo_line(
     controller: CartesianController,
     q0: NDArray,
-    start_pose: NDArray | None,
-    goal_pose: NDArray,
+    start_or_goal: NDArray | None,
+    goal_pose: NDArray | None = None,
     contact: bool = False,
     settings: PathSettings | None = None,
 ) -> JointPath:
-    """Servo the TCP along the straight line from its start to ``goal_pose``.
+    """Servo the TCP along the straight line from its start to the goal.
+
+    Call as ``servo_line(ctrl, q0, goal)`` (the line starts at the TCP of
+    ``q0``) or ``servo_line(ctrl, q0, start_pose, goal_pose)``.
 
     Args:
-        controller: A controller (use ``servo_settings()`` for coarse ticks).
+        controller: A controller (``servo_settings()`` gives coarse, fast ticks).
         q0: (7,) start configuration, radians.
-        start_pose: Where the line starts ((3,) or (4, 4)); None: FK of ``q0``.
+        start_or_goal: The goal when ``goal_pose`` is None; else where the line
+            starts ((3,) or (4, 4); None: FK of ``q0``).
         goal_pose: Goal TCP position (3,) m (tool down, yaw per the controller's
             settings) or (4, 4) pose.
         contact: Contact phase (fingertips may come down to the contact margin).
         settings: Tolerances; defaults if None.
+
+    Returns:
+        A :class:`JointPath`; it also unpacks as ``q_rad, tcp_m = servo_line(...)``.
 
     Raises:
         UnreachableTarget: Outside the workspace, below the table, or the
             controller cannot get there (limits, singularity, table).
         InvalidValueError: Non-finite or misshaped input.
     """
-    return servo_waypoints(controller, q0, [goal_pose], contact, settings, start_pose)
+    if goal_pose is None:
+        if start_or_goal is None:
+            raise InvalidValueError("goal_pose", None, "a (3,) position or (4, 4) pose")
+        start, goal = None, start_or_goal
+    else:
+        start, goal = start_or_goal, goal_pose
+    return servo_waypoints(controller, q0, [goal], contact, settings, start)
 
 
 def _check_goal(ctrl: CartesianController, goal_p: NDArray, target: object) -> None:
