@@ -636,3 +636,31 @@ def check_arrays(
     return checker_for(urdf, cell).check_arrays(
         t, q, qd, qdd, contact=contact, segment=segment, speed_scale=speed_scale
     )
+
+
+def plan_arrays(plan: Plan, checker: PlanChecker | None = None) -> dict[str, NDArray]:
+    """A plan as one sampled trajectory, the format ``check_arrays`` re-checks.
+
+    Segments are concatenated on one clock (a later segment's first sample,
+    equal to the previous one's last, is dropped). Keys: ``t`` (N,) s, ``q``,
+    ``qd``, ``qdd`` (N, 7), ``tcp`` (N, 3) m base frame, ``contact`` (N,) bool,
+    ``segment`` (N,) int.
+    """
+    checker = checker if checker is not None else checker_for()
+    parts: dict[str, list[NDArray]] = {
+        k: [] for k in ("t", "q", "qd", "qdd", "contact", "segment")
+    }
+    offset = 0.0
+    for k, seg in enumerate(plan.segments):
+        tr = seg.trajectory
+        sl = slice(1, None) if k > 0 else slice(None)
+        t = tr.t[sl] - tr.t[0] + offset
+        parts["t"].append(t)
+        for name in ("q", "qd", "qdd"):
+            parts[name].append(getattr(tr, name)[sl])
+        parts["contact"].append(np.full(t.size, bool(seg.contact)))
+        parts["segment"].append(np.full(t.size, k, dtype=int))
+        offset += tr.duration
+    out = {k: np.concatenate(v) for k, v in parts.items()}
+    out["tcp"] = checker.points(out["q"])[1]
+    return out

@@ -1,0 +1,317 @@
+"""``bagbot dry-run``: plan one primitive or a pair, check it, run it on the model, report.
+
+Coordinates are metres in the robot's base frame, written ``X,Y,Z`` (use
+``--at=X,Y,Z`` when X is negative, so the value is not taken for an option).
+``--height`` is the LIFT height above the table plane, metres.
+
+Exit codes: 0 feasible; 1 a well-formed request the planner cannot do safely
+(unreachable target or a failed plan check: the report says why, nothing
+moved); 2 bad input (malformed or out-of-range values, unknown names, a broken
+cell file).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from typing import Any
+
+import numpy as np
+
+from motion.cell import load_cell
+from motion.check import PlanChecker, plan_arrays
+from motion.drivers.dry_run import DryRunDriver
+from motion.errors import PlanCheckError, UnreachableTarget
+from motion.plan import Plan
+from motion.planner import Planner
+from motion.primitive_settings import load_primitive_settings
+from motion.timing import TimingError
+from plugins.errors import InvalidValueError
+from plugins.states import parse_pair
+
+EXIT_INFEASIBLE = 1
+
+
+def _point(text: str) -> tuple[float, float, float]:
+    """Parse ``X,Y,Z`` (metres) or raise InvalidValueError naming the text."""
+    parts = [p.strip() for p in str(text).split(",")]
+    try:
+        values = tuple(float(p) for p in parts)
+    except ValueError:
+        raise InvalidValueError(
+            "point", text, "X,Y,Z in metres, e.g. 0.55,0.0,0.02"
+        ) from None
+    if len(values) != 3:
+        raise InvalidValueError("point", text, "three comma-separated numbers X,Y,Z")
+    return values  # type: ignore[return-value]
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    """Register ``bagbot dry-run``."""
+    p = subparsers.add_parser(
+        "dry-run",
+        help="plan a primitive (pair), check it and execute it on the model",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument(
+        "primitive", metavar="PRIMITIVE", help="e.g. grasp, grasp+lift, scratch+drag"
+    )
+    p.add_argument(
+        "--at", required=True, metavar="X,Y,Z", help="primary point, m, base frame"
+    )
+    p.add_argument(
+        "--to", metavar="X,Y,Z", help="complementary point (drag/place/carry), m"
+    )
+    p.add_argument(
+        "--height", type=float, metavar="H", help="LIFT height above the table, m"
+    )
+    p.add_argument("--backend", default="osqp", choices=("osqp", "placo"))
+    p.add_argument(
+        "--cell", metavar="TOML", help="cell config (default: built-in cell)"
+    )
+    p.add_argument("--settings", metavar="TOML", help="[primitives] settings file")
+    p.add_argument("--speed-scale", type=float, help="fraction of the velocity limits")
+    p.add_argument("--json", action="store_true", help="print the report as JSON")
+    p.add_argument(
+        "--export", metavar="NPZ", help="write t, q, qd, qdd, tcp (and contact)"
+    )
+    p.add_argument("--plot", metavar="PNG", help="write joint and clearance plots")
+    p.set_defaults(func=run)
+
+
+def _r(x: float, nd: int = 6) -> float | None:
+    return round(float(x), nd) if math.isfinite(float(x)) else None
+
+
+def build_report(
+    plan: Plan, planner: Planner, checker: PlanChecker, arrays: dict[str, Any]
+) -> dict[str, Any]:
+    """The JSON-ready report of a feasible plan (see docs/primitives-and-safety.md)."""
+    cell = planner.cell
+    centres, _ = checker.points(arrays["q"])
+    bottom = centres[:, :, 2] - checker.sphere_radii[None, :] - cell.table_z_m
+    margin = np.where(
+        arrays["contact"][:, None] & checker.sphere_is_finger[None, :],
+        cell.contact_margin_m,
+        cell.table_margin_m,
+    )
+    bodies = {}
+    for s, name in enumerate(checker.sphere_names):
+        k = int(np.argmin(bottom[:, s] - margin[:, s]))
+        bodies[name] = {
+            "min_clearance_m": _r(bottom[:, s].min()),
+            "min_slack_m": _r(bottom[k, s] - margin[k, s]),
+            "margin_at_min_m": _r(margin[k, s]),
+        }
+    v_lim = checker.v_max * planner.speed_scale
+    a_lim = checker.a_max * cell.accel_scale
+    joints = {
+        name: {
+            "peak_qd_over_limit": _r(np.abs(arrays["qd"][:, j]).max() / v_lim[j], 4),
+            "peak_qdd_over_limit": _r(np.abs(arrays["qdd"][:, j]).max() / a_lim[j], 4),
+        }
+        for j, name in enumerate(checker.joint_names)
+    }
+    segments = []
+    final_error = None
+    for k, seg in enumerate(plan.segments):
+        end = checker.points(seg.trajectory.q[-1:])[1][0]
+        key = "return" if seg.name == "return" else f"{seg.primitive.value}.{seg.name}"
+        target = plan.targets_m.get(key)
+        err = (
+            float(np.linalg.norm(end - np.asarray(target)))
+            if target is not None
+            else None
+        )
+        if seg.name not in ("return", "leave") and err is not None:
+            final_error = err
+        segments.append(
+            {
+                "index": k,
+                "primitive": seg.primitive.value,
+                "name": seg.name,
+                "contact": seg.contact,
+                "duration_s": _r(seg.trajectory.duration, 4),
+                "end_tcp_m": [_r(v) for v in end],
+                "target_m": [_r(v) for v in target] if target is not None else None,
+                "end_error_m": _r(err) if err is not None else None,
+            }
+        )
+    return {
+        "feasible": True,
+        "checked": plan.checked,
+        "primitive": plan.primary.value,
+        "complementary": plan.complementary.value if plan.complementary else None,
+        "backend": planner.backend,
+        "duration_s": _r(plan.duration_s, 4),
+        "final_tcp_error_m": _r(final_error) if final_error is not None else None,
+        "segments": segments,
+        "gripper_events": [
+            {
+                "after_segment": e.after_segment,
+                "command": e.command.value,
+                "position": e.position,
+            }
+            for e in plan.gripper_events
+        ],
+        "min_clearance": bodies,
+        "joints": joints,
+        "cell": {
+            "table_z_m": cell.table_z_m,
+            "table_margin_m": cell.table_margin_m,
+            "contact_margin_m": cell.contact_margin_m,
+            "tcp_offset_m": cell.tcp_offset_m,
+            "speed_scale": planner.speed_scale,
+            "accel_scale": cell.accel_scale,
+            "guard_band_rad": cell.guard_band_rad,
+            "workspace_min_m": list(cell.workspace_min_m),
+            "workspace_max_m": list(cell.workspace_max_m),
+            "driver_rate_hz": cell.driver_rate_hz,
+        },
+    }
+
+
+def _print_text(report: dict[str, Any]) -> None:
+    if not report["feasible"]:
+        print(f"feasible: no ({report['reason']})")
+        for v in report.get("violations", [])[:10]:
+            print(f"  {v}")
+        return
+    c = report["cell"]
+    pair = report["primitive"] + (
+        f"+{report['complementary']}" if report["complementary"] else ""
+    )
+    print(
+        f"feasible: yes   {pair}   backend {report['backend']}   checked {report['checked']}"
+    )
+    print(
+        f"duration {report['duration_s']:.3f} s   final TCP error "
+        f"{(report['final_tcp_error_m'] or 0) * 1000:.2f} mm"
+    )
+    print(
+        f"cell: table z {c['table_z_m']} m, margins {c['table_margin_m']} / contact "
+        f"{c['contact_margin_m']} m, TCP offset {c['tcp_offset_m']} m, speed scale {c['speed_scale']}"
+    )
+    print("segments:")
+    for s in report["segments"]:
+        mark = " contact" if s["contact"] else ""
+        err = (
+            ""
+            if s["end_error_m"] is None
+            else f"  err {s['end_error_m'] * 1000:.2f} mm"
+        )
+        print(
+            f"  {s['index']:2d} {s['primitive']:>7}.{s['name']:<9} {s['duration_s']:7.3f} s{err}{mark}"
+        )
+    print(
+        "minimum clearance per body (sphere bottom above the table; slack over its margin):"
+    )
+    for name, b in report["min_clearance"].items():
+        print(
+            f"  {name:<16} {b['min_clearance_m'] * 1000:8.1f} mm   slack {b['min_slack_m'] * 1000:7.1f} mm"
+        )
+    print("peak |qd|/limit and |qdd|/limit per joint (limits scaled):")
+    for name, j in report["joints"].items():
+        print(
+            f"  {name}  {j['peak_qd_over_limit']:.3f}  {j['peak_qdd_over_limit']:.3f}"
+        )
+
+
+def _plot(
+    path: str, arrays: dict[str, Any], checker: PlanChecker, report: dict[str, Any]
+) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t = arrays["t"]
+    centres, _ = checker.points(arrays["q"])
+    bottom = (
+        centres[:, :, 2] - checker.sphere_radii[None, :] - report["cell"]["table_z_m"]
+    )
+    fig, axes = plt.subplots(3, 1, figsize=(9, 10), sharex=True)
+    for j, name in enumerate(checker.joint_names):
+        axes[0].plot(t, arrays["q"][:, j], label=name)
+        axes[1].plot(
+            t, arrays["qd"][:, j] / (checker.v_max[j] * report["cell"]["speed_scale"])
+        )
+    axes[0].set_ylabel("q (rad)")
+    axes[0].legend(ncol=4, fontsize=7)
+    axes[1].set_ylabel("qd / scaled limit")
+    for s, name in enumerate(checker.sphere_names):
+        axes[2].plot(t, bottom[:, s] * 1000, label=name, lw=0.8)
+    axes[2].axhline(report["cell"]["table_margin_m"] * 1000, color="k", ls="--", lw=0.8)
+    axes[2].axhline(
+        report["cell"]["contact_margin_m"] * 1000, color="r", ls=":", lw=0.8
+    )
+    axes[2].set_ylabel("sphere bottom above table (mm)")
+    axes[2].set_xlabel("t (s)")
+    axes[2].legend(ncol=4, fontsize=6)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Plan, check, dry-run execute and report; see the module docstring for exit codes."""
+    first, second = parse_pair(args.primitive)
+    at = _point(args.at)
+    to = _point(args.to) if args.to is not None else None
+    cell = load_cell(args.cell)
+    settings = load_primitive_settings(args.settings)
+    planner = Planner(
+        cell=cell, backend=args.backend, settings=settings, speed_scale=args.speed_scale
+    )
+    try:
+        plan = planner.plan_primitive(
+            first, at, to_m=to, height_m=args.height, complementary=second
+        )
+    except (UnreachableTarget, PlanCheckError, TimingError) as exc:
+        report: dict[str, Any] = {"feasible": False, "reason": str(exc)}
+        if isinstance(exc, PlanCheckError):
+            report["violations"] = [repr(v) for v in exc.violations]
+        if args.json:
+            print(json.dumps(report, indent=2))
+        else:
+            _print_text(report)
+        return EXIT_INFEASIBLE
+    driver = DryRunDriver(model=planner.model, cell=cell, start_q=planner.start_q)
+    driver.connect()
+    result = driver.execute(plan)
+    driver.close()
+    checker = planner.checker
+    arrays = plan_arrays(plan, checker)
+    report = build_report(plan, planner, checker, arrays)
+    report["executed"] = {
+        "success": result.success,
+        "samples": int(result.t.size),
+        "gripper_log": result.gripper_log,
+        "tcp_events_m": [
+            [p, n, [_r(v) for v in xyz]] for p, n, xyz in result.tcp_events_m
+        ],
+    }
+    if args.export:
+        np.savez(
+            args.export,
+            t=arrays["t"],
+            q=arrays["q"],
+            qd=arrays["qd"],
+            qdd=arrays["qdd"],
+            tcp=arrays["tcp"],
+            contact=arrays["contact"],
+            segment=arrays["segment"],
+            speed_scale=np.float64(planner.speed_scale),
+            joint_names=np.array(checker.joint_names),
+        )
+        report["export"] = args.export
+    if args.plot:
+        _plot(args.plot, arrays, checker, report)
+        report["plot"] = args.plot
+    if args.json:
+        print(json.dumps(report, indent=2))
+    else:
+        _print_text(report)
+    return 0

@@ -1,0 +1,447 @@
+"""The planner: a primitive pair at its pose points becomes a checked, timed Plan.
+
+``Planner.plan(action, observation)`` takes the action a learner chose (its
+primitive pair and the base-frame positions of its primary and complementary
+points), builds the primitives' Cartesian moves (``motion.primitives``),
+servoes the QP controller along each straight line (``motion.cartesian``),
+times every segment with TOPP-RA (``motion.timing``), chains them (each
+segment starts where the previous one ended), adds the gripper events, and
+runs the independent plan check (``motion.check``). It returns a Plan with
+``checked=True`` or raises; it never returns a plan that fails the check.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from motion.cartesian import PathSettings, servo_line, servo_settings
+from motion.cell import Cell, load_cell
+from motion.check import PlanChecker, checker_for
+from motion.controller import ControllerSettings, make_controller
+from motion.errors import PlanCheckError, UnreachableTarget
+from motion.model import RobotModel
+from motion.plan import GripperEvent, Plan, Segment
+from motion.primitive_settings import PrimitiveSettings
+from motion.primitives import (
+    COMPLEMENTARY_PRIMITIVES,
+    PrimitiveMoves,
+    TableFrame,
+    Vec3,
+    check_point,
+    complementary_moves,
+    primary_moves,
+)
+from motion.timing import time_path
+from plugins.actions import Action
+from plugins.errors import InvalidValueError
+from plugins.observation import Observation
+from plugins.states import PRIMITIVE_PAIRS, Primitive
+
+log = logging.getLogger(__name__)
+
+#: Joint step of the joint-space return path, rad (dense enough for the spline).
+RETURN_STEP_RAD = 0.05
+#: Re-timing: rounds, and the fraction of each limit the sampled peaks must stay under.
+RETIME_ROUNDS = 4
+RETIME_TARGET = 0.99
+
+
+def table_frame(model: RobotModel, cell: Cell) -> TableFrame:
+    """The table frame with the gripper's geometry measured on the model.
+
+    Spheres rigidly attached to the TCP (same parent joint) are expressed in
+    the TCP frame; with the tool pointing down (TCP z = -base z), a point at
+    local z ``l_z`` sits ``l_z`` below the TCP, its sphere's bottom ``l_z + r``.
+    """
+    q = model.home_q
+    pose = model.tcp_pose(q)
+    local = (model.sphere_centers(q) - pose[:3, 3]) @ pose[:3, :3]  # (S, 3) TCP frame
+    drop = local[:, 2] + model.sphere_radii
+    # rigid with the TCP: the distance to the TCP is the same in a second pose
+    q2 = q + 0.3
+    pose2 = model.tcp_pose(q2)
+    local2 = (model.sphere_centers(q2) - pose2[:3, 3]) @ pose2[:3, :3]
+    rigid = np.all(np.abs(local2 - local) < 1e-9, axis=1)
+    fingers = model.sphere_is_finger
+    return TableFrame(
+        table_z_m=cell.table_z_m,
+        table_margin_m=cell.table_margin_m,
+        contact_margin_m=cell.contact_margin_m,
+        fingertip_drop_m=float(drop[fingers].max()) if fingers.any() else 0.0,
+        free_drop_m=float(drop[rigid].max()),
+    )
+
+
+def _scale(name: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise InvalidValueError(name, value, "a number in (0, 1]")
+    v = float(value)
+    if not math.isfinite(v) or not 0.0 < v <= 1.0:
+        raise InvalidValueError(name, value, "a speed scaling in (0, 1] (> 0)")
+    return v
+
+
+class Planner:
+    """Plans primitive pairs on the iiwa model in a cell; every plan is checked.
+
+    Args:
+        model: The robot model (default: the bundled URDF with ``cell``).
+        cell: The cell (default: the model's, or the defaults).
+        backend: Controller backend, "osqp" or "placo".
+        settings: Primitive settings (default: :class:`PrimitiveSettings`).
+        speed_scale: Fraction of the joint velocity limits (default: the cell's).
+        start_q: (7,) start configuration, rad (default: the model's home pose).
+        controller_settings: Settings of the servo's controller ticks
+            (default ``motion.cartesian.servo_settings()``).
+        path_settings: Tolerances of each servoed line.
+    """
+
+    def __init__(
+        self,
+        model: RobotModel | None = None,
+        cell: Cell | None = None,
+        backend: str = "osqp",
+        settings: PrimitiveSettings | None = None,
+        speed_scale: float | None = None,
+        start_q: Sequence[float] | None = None,
+        controller_settings: ControllerSettings | None = None,
+        path_settings: PathSettings | None = None,
+    ) -> None:
+        if cell is None:
+            cell = model.cell if model is not None else load_cell()
+        self.cell = cell
+        self.model = model if model is not None else RobotModel.load(cell)
+        self.settings = settings if settings is not None else PrimitiveSettings()
+        self.speed_scale = _scale(
+            "speed_scale", cell.speed_scale if speed_scale is None else speed_scale
+        )
+        self.backend = backend
+        self.controller = make_controller(
+            backend, self.model, cell, controller_settings or servo_settings()
+        )
+        self.path_settings = path_settings or PathSettings()
+        self.start_q = self._check_q(
+            "start_q", self.model.home_q if start_q is None else start_q
+        )
+        self.frame = table_frame(self.model, cell)
+        self.checker: PlanChecker = checker_for(None, cell)
+
+    # -- input -----------------------------------------------------------------
+    def _check_q(self, name: str, q: Sequence[float]) -> NDArray[np.float64]:
+        qa = np.asarray(q, dtype=float)
+        if qa.shape != (self.model.n_joints,) or not np.all(np.isfinite(qa)):
+            raise InvalidValueError(name, q, "7 finite joint positions in radians")
+        lo = self.model.q_min + self.cell.guard_band_rad
+        hi = self.model.q_max - self.cell.guard_band_rad
+        if np.any(qa < lo) or np.any(qa > hi):
+            j = int(np.argmax((qa < lo) | (qa > hi)))
+            raise InvalidValueError(
+                f"{name}[{j}]",
+                float(qa[j]),
+                f"inside the joint limits minus the guard band [{lo[j]:.4f}, {hi[j]:.4f}] rad",
+            )
+        return qa
+
+    def _check_target(self, name: str, point: Sequence[float] | None) -> Vec3:
+        """A bag/object point: finite, above the table, inside the workspace box."""
+        xyz = check_point(name, point)
+        if xyz[2] < self.cell.table_z_m:
+            raise InvalidValueError(
+                f"{name} z",
+                xyz[2],
+                f"a height >= the table plane z={self.cell.table_z_m} m",
+            )
+        if not self.cell.in_workspace(xyz):
+            raise InvalidValueError(
+                name,
+                xyz,
+                f"a point inside the workspace box {list(self.cell.workspace_min_m)}"
+                f" .. {list(self.cell.workspace_max_m)} m",
+            )
+        return xyz
+
+    def _check_lift_z(self, name: str, z: float) -> float:
+        if not math.isfinite(z):
+            raise InvalidValueError(name, z, "a finite height")
+        if z < self.cell.table_z_m:
+            raise InvalidValueError(
+                name, z, f"a height >= the table plane z={self.cell.table_z_m} m"
+            )
+        if z > self.cell.workspace_max_m[2]:
+            raise InvalidValueError(
+                name,
+                z,
+                f"a height <= the workspace top z={self.cell.workspace_max_m[2]} m",
+            )
+        return z
+
+    # -- public API -----------------------------------------------------------
+    def plan(
+        self,
+        action: Action,
+        observation: Observation | None = None,
+        start_q: Sequence[float] | None = None,
+    ) -> Plan:
+        """Plan ``action`` (a primitive pair at its points); checked, or raises.
+
+        The positions come from ``action.primary_point`` and
+        ``action.complementary_point`` (base frame, metres); LIFT uses only the
+        complementary point's z. ``observation`` is kept for the log only.
+        """
+        if not isinstance(action, Action):
+            raise InvalidValueError("action", type(action).__name__, "a plugins.Action")
+        pts = {}
+        for role, point in (
+            ("primary_point", action.primary_point),
+            ("complementary_point", action.complementary_point),
+        ):
+            if point is None or point.position_m is None:
+                raise InvalidValueError(
+                    f"action.{role}.position_m",
+                    None,
+                    "a base-frame position in metres (perception must supply depth)",
+                )
+            pts[role] = point.position_m
+        comp_point = pts["complementary_point"]
+        height = None
+        if action.complementary is Primitive.LIFT:
+            height = comp_point[2] - self.cell.table_z_m
+            comp_point = None
+        return self.plan_primitive(
+            action.primary,
+            pts["primary_point"],
+            to_m=comp_point,
+            height_m=height,
+            complementary=action.complementary,
+            start_q=start_q,
+        )
+
+    def plan_primitive(
+        self,
+        primary: Primitive | str,
+        at_m: Sequence[float] | None,
+        to_m: Sequence[float] | None = None,
+        height_m: float | None = None,
+        complementary: Primitive | str | None = None,
+        start_q: Sequence[float] | None = None,
+    ) -> Plan:
+        """Plan one primitive, or a pair of Phi, from explicit points.
+
+        Args:
+            primary: The first primitive (any of the eight).
+            at_m: Its point (x, y, z), metres, base frame.
+            to_m: The complementary point (DRAG / PLACE target, CARRY pose;
+                for LIFT its z is the lift height).
+            height_m: LIFT height above the table, metres (instead of ``to_m``).
+            complementary: The second primitive; (primary, complementary) must be in Phi.
+            start_q: Start configuration (7,) rad; default the planner's.
+        """
+        first = Primitive.parse(primary)
+        second = Primitive.parse(complementary) if complementary is not None else None
+        if second is not None and (first, second) not in PRIMITIVE_PAIRS:
+            valid = ", ".join(f"{a.value}+{b.value}" for a, b in PRIMITIVE_PAIRS)
+            raise InvalidValueError(
+                "primitive pair", f"{first.value}+{second.value}", f"one of {valid}"
+            )
+        q0 = self._check_q("start_q", self.start_q if start_q is None else start_q)
+        start_tcp = tuple(float(v) for v in self.model.tcp_position(q0))
+        sequences: list[PrimitiveMoves] = []
+        targets: dict[str, Vec3] = {}
+        if first in COMPLEMENTARY_PRIMITIVES:  # a complementary primitive alone
+            point = self._complementary_point(
+                first, at_m if to_m is None else to_m, height_m
+            )
+            sequences.append(
+                complementary_moves(first, self.frame, self.settings, start_tcp, point)
+            )
+            targets["at"] = point
+        else:
+            at = self._check_target("at_m", at_m)
+            targets["at"] = at
+            sequences.append(primary_moves(first, self.frame, self.settings, at))
+            if second is not None:
+                point = self._complementary_point(second, to_m, height_m)
+                targets["to"] = point
+                sequences.append(
+                    complementary_moves(
+                        second, self.frame, self.settings, sequences[0].end_m, point
+                    )
+                )
+        return self._build(first, second, sequences, q0, targets)
+
+    def _complementary_point(
+        self, primitive: Primitive, to_m: Sequence[float] | None, height_m: float | None
+    ) -> Vec3:
+        if primitive is Primitive.LIFT:
+            if height_m is not None:
+                if isinstance(height_m, bool) or not isinstance(height_m, int | float):
+                    raise InvalidValueError("height_m", height_m, "a height in metres")
+                z = self._check_lift_z(
+                    "height_m", self.cell.table_z_m + float(height_m)
+                )
+                return (math.nan, math.nan, z)
+            if to_m is None:
+                raise InvalidValueError(
+                    "height_m", None, "a LIFT height (--height) or a lift point (--to)"
+                )
+            xyz = check_point("to_m", to_m)
+            return (xyz[0], xyz[1], self._check_lift_z("to_m z", xyz[2]))
+        if to_m is None:
+            raise InvalidValueError(
+                "to_m",
+                None,
+                f"a {primitive.value.upper()} point (x, y, z) in metres (--to)",
+            )
+        return self._check_target("to_m", to_m)
+
+    # -- building ---------------------------------------------------------------
+    def _build(
+        self,
+        first: Primitive,
+        second: Primitive | None,
+        sequences: list[PrimitiveMoves],
+        q0: NDArray,
+        targets: dict[str, Vec3],
+    ) -> Plan:
+        segments: list[Segment] = []
+        events: list[GripperEvent] = []
+        q = q0.copy()
+        for seq in sequences:
+            base = len(segments)
+            for move in seq.moves:
+                key = f"{seq.primitive.value}.{move.name}"
+                targets[key] = move.target_m
+                if not self.cell.in_workspace(move.target_m):
+                    raise UnreachableTarget(
+                        move.target_m,
+                        f"workspace: the {key} target leaves the box "
+                        f"{list(self.cell.workspace_min_m)} .. {list(self.cell.workspace_max_m)} m",
+                    )
+                q_path, tcp = self._servo(q, move.target_m, move.contact)
+                segments.append(
+                    self._segment(
+                        seq.primitive,
+                        move.name,
+                        q_path,
+                        tcp,
+                        move.contact,
+                        move.speed_factor,
+                    )
+                )
+                q = segments[-1].trajectory.q[-1].copy()
+            for step in seq.gripper:
+                events.append(
+                    GripperEvent(base + step.after_move, step.command, step.position)
+                )
+        last = sequences[-1].primitive
+        if self.settings.return_to_start and (
+            last is not Primitive.CARRY or self.settings.carry_returns
+        ):
+            segments.extend(self._return(last, q, q0, targets))
+        plan = Plan(
+            primary=first,
+            complementary=second,
+            segments=tuple(segments),
+            gripper_events=tuple(sorted(events, key=lambda e: e.after_segment)),
+            targets_m=targets,
+        )
+        violations = self.checker.check_plan(plan, self.speed_scale, start_q=q0)
+        if violations:
+            log.warning(
+                "plan %s failed the check: %s",
+                plan.summary()["segments"],
+                violations[:3],
+            )
+            raise PlanCheckError(violations)
+        return Plan(
+            primary=plan.primary,
+            complementary=plan.complementary,
+            segments=plan.segments,
+            gripper_events=plan.gripper_events,
+            targets_m=plan.targets_m,
+            checked=True,
+        )
+
+    def _servo(
+        self, q: NDArray, target: Vec3, contact: bool
+    ) -> tuple[NDArray, NDArray]:
+        """Joint path (M, 7) and TCP path (M, 3) of a straight line to ``target``."""
+        path = servo_line(
+            self.controller,
+            q,
+            None,
+            np.asarray(target, dtype=float),
+            contact,
+            self.path_settings,
+        )
+        return path.q_rad, path.tcp_m
+
+    def _segment(
+        self,
+        primitive: Primitive,
+        name: str,
+        q_path: NDArray,
+        tcp: NDArray | None,
+        contact: bool,
+        speed_factor: float = 1.0,
+    ) -> Segment:
+        """Time ``q_path`` with TOPP-RA inside the scaled limits.
+
+        TOPP-RA holds the limits at its grid points only; on a curved servo
+        path the sampled velocity or acceleration can exceed them between grid
+        points. The peaks are measured on the samples and, if over, the path is
+        re-timed with the scaling lowered by the overshoot ratio (a few rounds).
+        The plan check stays the judge either way.
+        """
+        v_scale = self.speed_scale * speed_factor
+        a_scale = self.cell.accel_scale
+        v_lim = self.model.v_max * self.speed_scale
+        a_lim = self.model.a_max * self.cell.accel_scale
+        for _ in range(RETIME_ROUNDS):
+            trajectory = time_path(
+                q_path, self.model, self.cell, speed_scale=v_scale, accel_scale=a_scale
+            )
+            v_ratio = float(np.max(np.abs(trajectory.qd) / v_lim))
+            a_ratio = float(np.max(np.abs(trajectory.qdd) / a_lim))
+            if v_ratio <= RETIME_TARGET and a_ratio <= RETIME_TARGET:
+                break
+            if v_ratio > RETIME_TARGET:
+                v_scale *= RETIME_TARGET / v_ratio
+            if a_ratio > RETIME_TARGET:
+                a_scale *= RETIME_TARGET / a_ratio
+            log.debug(
+                "re-timing %s.%s: qd %.3f, qdd %.3f of the limits",
+                primitive,
+                name,
+                v_ratio,
+                a_ratio,
+            )
+        return Segment(primitive, name, trajectory, contact=contact, tcp_m=tcp)
+
+    def _return(
+        self, primitive: Primitive, q: NDArray, q0: NDArray, targets: dict[str, Vec3]
+    ) -> list[Segment]:
+        """Rise to the approach height if low, then a joint-space move back to ``q0``."""
+        out: list[Segment] = []
+        tcp = self.model.tcp_position(q)
+        safe_z = self.frame.table_z_m + self.settings.approach_height_m
+        if tcp[2] < safe_z:
+            target = (float(tcp[0]), float(tcp[1]), safe_z)
+            targets[f"{primitive.value}.leave"] = target
+            q_path, path_tcp = self._servo(q, target, False)
+            out.append(self._segment(primitive, "leave", q_path, path_tcp, False))
+            q = out[-1].trajectory.q[-1]
+        steps = max(int(np.ceil(np.max(np.abs(q0 - q)) / RETURN_STEP_RAD)), 2)
+        q_path = (
+            q[None, :] + np.linspace(0.0, 1.0, steps + 1)[:, None] * (q0 - q)[None, :]
+        )
+        _, tcp_path = self.checker.points(q_path)
+        targets["return"] = tuple(float(v) for v in tcp_path[-1])
+        out.append(self._segment(primitive, "return", q_path, tcp_path, False))
+        return out
