@@ -1,0 +1,220 @@
+"""One step of the loop, composed from the wings: observe, plan, execute.
+
+:class:`Loop` owns a world, a perceiver (or the sim's oracle) and a planner.
+``observe()`` returns an Observation; ``act(action, observation)`` plans the
+primitive pair, runs it (or, with ``planning = "skip"`` in the sim, builds the
+executed TCP events straight from the primitives' own targets, the same events
+a perfect execution reports) and returns what happened with its timings.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+from bagbot.config import RunConfig
+from motion.errors import MotionError
+from plugins.actions import Action
+from plugins.errors import BagbotError
+from plugins.observation import Observation
+
+log = logging.getLogger(__name__)
+
+#: Step statuses: what the runner does with the step.
+EXECUTED = "executed"  # a valid training step
+INFEASIBLE = "infeasible"  # the planner refused: nothing moved
+FAILED = "failed"  # execution failed (connection lost, tracking): never a training step
+
+
+@dataclass
+class ActResult:
+    """What happened when an action was planned and executed."""
+
+    status: str
+    plan_summary: dict[str, Any] | None = None
+    motion_s: float = 0.0
+    gripper_events: int = 0
+    outcome: dict[str, Any] | None = None
+    message: str = "ok"
+    timings_ms: dict[str, float] = field(default_factory=dict)
+
+
+def _events_from_moves(
+    planner: Any, action: Action
+) -> list[tuple[str, str, tuple[float, float, float]]]:
+    """Executed TCP events of a perfect execution: each move's target, in order."""
+    from motion.primitives import complementary_moves, primary_moves
+
+    primary = action.primary_point.position_m if action.primary_point else None
+    second = (
+        action.complementary_point.position_m if action.complementary_point else None
+    )
+    if primary is None or second is None:
+        raise BagbotError("the action's pose points have no base-frame position")
+    first = primary_moves(action.primary, planner.frame, planner.settings, primary)
+    then = complementary_moves(
+        action.complementary, planner.frame, planner.settings, first.end_m, second
+    )
+    events = []
+    for seq in (first, then):
+        for move in seq.moves:
+            events.append(
+                (seq.primitive.value, move.name, tuple(float(v) for v in move.target_m))
+            )
+    return events
+
+
+def _path_length_m(
+    events: list[tuple[str, str, tuple[float, float, float]]], start: tuple[float, ...]
+) -> float:
+    total, last = 0.0, start
+    for _, _, xyz in events:
+        total += math.dist(last, xyz)
+        last = xyz
+    return total + math.dist(last, start)
+
+
+class Loop:
+    """World + perception + planning for one run (see module docstring)."""
+
+    def __init__(self, config: RunConfig, world: Any, seed: int = 0) -> None:
+        self.config = config
+        self.world = world
+        self.sim = getattr(world, "name", "") == "sim"
+        self.observer = config.sim.observer if self.sim else "perception"
+        self.planning = config.sim.planning if self.sim else "full"
+        self._perceiver: Any = None
+        self._planner: Any = None
+
+    # ------------------------------------------------------------ parts
+
+    @property
+    def perceiver(self) -> Any:
+        """The perception pipeline for the world's bag profile and camera."""
+        if self._perceiver is None:
+            from perception.pipeline import Perceiver, PerceptionSettings
+
+            self._perceiver = Perceiver(
+                PerceptionSettings(), self.world.profile, self.world.camera
+            )
+        return self._perceiver
+
+    @property
+    def planner(self) -> Any:
+        """The motion planner on the default cell."""
+        if self._planner is None:
+            from motion.planner import Planner
+
+            backend = self.config.sim.planner_backend
+            self._planner = Planner(backend=backend)
+            if self.sim:
+                self.world.bag.fingertip_drop_m = self._planner.frame.fingertip_drop_m
+        return self._planner
+
+    def prepare(self) -> None:
+        """Build the parts now (so the first step's timing is a step's)."""
+        if self.observer == "perception":
+            _ = self.perceiver
+        _ = self.planner
+
+    # ------------------------------------------------------------ steps
+
+    def observe(self, timings: dict[str, float] | None = None) -> Observation:
+        """Capture and perceive one frame (or read the sim's ground truth)."""
+        t0 = time.perf_counter()
+        if self.observer == "oracle":
+            from bagbot.sim.oracle import truth_observation
+
+            obs = truth_observation(self.world)
+            if timings is not None:
+                timings["observe_ms"] = (
+                    timings.get("observe_ms", 0.0) + (time.perf_counter() - t0) * 1e3
+                )
+            return obs
+        frame = self.world.observe()
+        t1 = time.perf_counter()
+        obs = self.perceiver.perceive(frame)
+        if timings is not None:
+            timings["render_ms"] = timings.get("render_ms", 0.0) + (t1 - t0) * 1e3
+            timings["perceive_ms"] = (
+                timings.get("perceive_ms", 0.0) + (time.perf_counter() - t1) * 1e3
+            )
+        return obs
+
+    def act(self, action: Action) -> ActResult:
+        """Plan and execute ``action``; the world changes accordingly."""
+        timings: dict[str, float] = {}
+        planner = self.planner
+        t0 = time.perf_counter()
+        if self.planning == "skip":
+            try:
+                events = _events_from_moves(planner, action)
+            except BagbotError as exc:
+                return ActResult(
+                    INFEASIBLE, message=str(exc), timings_ms={"plan_ms": 0.0}
+                )
+            t1 = time.perf_counter()
+            outcome = self.world.apply_events(events)
+            start = tuple(float(v) for v in planner.model.tcp_position(planner.start_q))
+            length = _path_length_m(events, start)
+            motion_s = length / self.config.timing.nominal_tcp_speed_m_s
+            grippers = sum(
+                1 for e in events if e[1] in ("descend", "lift", "drag", "lower")
+            )
+            timings["plan_ms"] = (t1 - t0) * 1e3
+            timings["execute_ms"] = (time.perf_counter() - t1) * 1e3
+            summary = {
+                "planning": "skipped",
+                "segments": [e[1] for e in events],
+                "duration_s_estimated": round(motion_s, 4),
+            }
+            return ActResult(
+                EXECUTED,
+                summary,
+                motion_s,
+                grippers,
+                outcome.to_dict(),
+                timings_ms=timings,
+            )
+        try:
+            plan = planner.plan(action)
+        except (MotionError, BagbotError) as exc:
+            log.info("plan refused: %s", exc)
+            return ActResult(
+                INFEASIBLE,
+                message=f"{type(exc).__name__}: {exc}",
+                timings_ms={"plan_ms": (time.perf_counter() - t0) * 1e3},
+            )
+        t1 = time.perf_counter()
+        timings["plan_ms"] = (t1 - t0) * 1e3
+        try:
+            result = self.world.execute(plan)
+        except (MotionError, BagbotError, OSError, ConnectionError) as exc:
+            timings["execute_ms"] = (time.perf_counter() - t1) * 1e3
+            return ActResult(
+                FAILED,
+                plan.summary(),
+                plan.duration_s,
+                len(plan.gripper_events),
+                message=f"{type(exc).__name__}: {exc}",
+                timings_ms=timings,
+            )
+        timings["execute_ms"] = (time.perf_counter() - t1) * 1e3
+        outcome = getattr(self.world, "last_outcome", None)
+        status = EXECUTED if result.success else FAILED
+        return ActResult(
+            status,
+            plan.summary(),
+            plan.duration_s,
+            len(plan.gripper_events),
+            outcome.to_dict() if outcome is not None else None,
+            message=result.message,
+            timings_ms=timings,
+        )
+
+    def close(self) -> None:
+        """Release the world."""
+        self.world.close()

@@ -1,0 +1,6 @@
+"""The simulated bag world: a stochastic surrogate of the bag, rendered in RGB-D.
+
+``bagbot.sim.world.SimWorld`` is the World; ``bagbot.sim.surrogate`` holds the
+hidden state and outcome draws; ``bagbot.sim.bags`` the per-bag response
+surfaces; ``bagbot.sim.calibrate`` the one calibration run (Ours(100), Bag 1).
+"""

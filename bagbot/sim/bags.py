@@ -1,0 +1,117 @@
+"""The hidden response surfaces of the simulated bags (Bag 1, 2, 3 of Table 5).
+
+A learner never sees these numbers. Each surface is a smooth bump over the
+*normalised bag frame* (see :mod:`bagbot.sim.geometry`), so the bag's pose on
+the table does not change what is good, only where it is:
+
+- **unfold** (GRASP + LIFT): probability that the bag unfolds, a Gaussian over
+  the grasp point (``unfold_center``, ``unfold_sigma``) times a Gaussian over
+  the lift height (``lift_height_opt_m``, ``lift_height_sigma_m``), at most
+  ``unfold_p_max``;
+- **one-layer grasp** (SCRATCH): a Gaussian over the position along the
+  opening edge (``layer_center_u``, ``layer_sigma_u``) times a Gaussian over
+  the executed fingertip height relative to the true bag surface
+  (``tip_offset_opt_m``, ``tip_sigma_m``; the cloth surface itself varies by
+  ``surface_sigma_m`` per attempt). A fingertip too low catches both layers,
+  too high catches none;
+- **opening** (DRAG of the one grasped layer): opening quality, a Gaussian
+  over the drag displacement in normalised bag units (``drag_opt``,
+  ``drag_sigma``), times ``A_omax``;
+- **placement** (PICK + PLACE): the cube lands at the placing point plus
+  ``place_bias_m`` plus Gaussian noise ``place_sigma_m``; it is in the opening
+  when its centre lies inside the label polygon by ``place_margin_m``;
+- **carry** (CLOSE + CARRY): success probability, a Gaussian over the close
+  point (``carry_center``, ``carry_sigma``), at most ``carry_p_max``.
+
+Bag 1's numbers were calibrated once (``bagbot/sim/calibrate.py``) against
+Ours(100) on Bag 1; Bag 2 and Bag 3 differ from Bag 1 only by their physical
+size (Table 5) and material (polyester: slipperier, a narrower one-layer
+window); they were not tuned to any result.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+from plugins.errors import UnknownNameError
+
+
+@dataclass(frozen=True)
+class BagDynamics:
+    """Physical size and hidden response parameters of one simulated bag."""
+
+    name: str
+    width_m: float
+    opening_length_m: float
+    thickness_m: float = 0.012
+    folded_thickness_m: float = 0.02
+    labels_per_row: int = 4
+    # Folded outline area as a fraction of the flat bag; failed unfolds stay below A_th.
+    folded_fraction: tuple[float, float] = (0.48, 0.6)
+    unfolded_fraction: tuple[float, float] = (0.86, 1.0)
+    # unfold (s0)
+    unfold_p_max: float = 0.8
+    unfold_center: tuple[float, float] = (0.5, -0.5)
+    unfold_sigma: float = 0.55
+    lift_height_opt_m: float = 0.30
+    lift_height_sigma_m: float = 0.1
+    # one-layer grasp (s1)
+    layer_p_max: float = 0.97
+    layer_center_u: float = 0.25
+    layer_sigma_u: float = 0.5
+    tip_offset_opt_m: float = 0.0
+    tip_sigma_m: float = 0.0025
+    surface_sigma_m: float = 0.0008
+    # opening (s1 drag)
+    drag_opt: tuple[float, float] = (0.0, -0.9)
+    drag_sigma: float = 0.45
+    opening_fraction_noise: tuple[float, float] = (0.8, 1.0)
+    # placing (s2)
+    place_bias_m: tuple[float, float] = (0.0, 0.0)
+    place_sigma_m: float = 0.012
+    place_margin_m: float = 0.01
+    pick_radius_m: float = 0.03
+    # carry (s3)
+    carry_p_max: float = 0.97
+    carry_center: tuple[float, float] = (0.0, 0.6)
+    carry_sigma: float = 0.5
+    # every outcome is noisy: relative noise of areas
+    area_noise: float = 0.03
+
+    def to_dict(self) -> dict[str, object]:
+        """JSON-ready dict (for docs and the world's info)."""
+        return {
+            f.name: (
+                list(getattr(self, f.name))
+                if isinstance(getattr(self, f.name), tuple)
+                else getattr(self, f.name)
+            )
+            for f in dataclasses.fields(self)
+        }
+
+
+BAG1 = BagDynamics(name="bag1", width_m=0.35, opening_length_m=0.30)
+# Bag 2: polyester, smaller; the material is slipperier, so one layer is
+# harder to hold (narrower fingertip window) and the cube slides more.
+BAG2 = dataclasses.replace(
+    BAG1,
+    name="bag2",
+    width_m=0.25,
+    opening_length_m=0.23,
+    thickness_m=0.010,
+    tip_sigma_m=0.0018,
+    place_sigma_m=0.014,
+)
+# Bag 3: cotton like Bag 1, a different size (narrower, longer opening).
+BAG3 = dataclasses.replace(BAG1, name="bag3", width_m=0.33, opening_length_m=0.30)
+
+BAG_DYNAMICS: dict[str, BagDynamics] = {b.name: b for b in (BAG1, BAG2, BAG3)}
+
+
+def bag_dynamics(name: str) -> BagDynamics:
+    """The simulated bag of a profile name; UnknownNameError lists the known ones."""
+    try:
+        return BAG_DYNAMICS[name]
+    except KeyError:
+        raise UnknownNameError("simulated bag", name, BAG_DYNAMICS) from None
