@@ -320,11 +320,16 @@ def window_depths(
     rr = np.clip(rows[:, None, None] + offsets[None, :, None], 0, h - 1)
     cc = np.clip(cols[:, None, None] + offsets[None, None, :], 0, w - 1)
     samples = depth_m[rr, cc].reshape(len(uv), -1).astype(float)
-    samples[~valid_depth(samples)] = np.nan
-    ok = ~np.all(np.isnan(samples), axis=1)
-    depths = np.full(len(uv), np.nan)
-    if np.any(ok):
-        depths[ok] = np.nanmedian(samples[ok], axis=1)
+    valid = valid_depth(samples)
+    count = valid.sum(axis=1)
+    ok = count > 0
+    # Median of the valid samples: invalid ones sort last as +inf.
+    samples[~valid] = np.inf
+    samples.sort(axis=1)
+    idx = np.arange(len(uv))
+    lo = samples[idx, np.maximum(count - 1, 0) // 2]
+    hi = samples[idx, count // 2]
+    depths = np.where(ok, (lo + hi) / 2.0, np.nan)
     return depths, ok
 
 

@@ -87,7 +87,7 @@ class PerceptionSettings:
     table_z_m: float = 0.0
     depth_window_px: int = 5
     depth_fallback_window_px: int = 21
-    opening_margin_px: float = 0.0
+    opening_margin_px: float = 3.0
 
     def __post_init__(self) -> None:
         if self.opening_method not in OPENING_METHODS:
@@ -369,9 +369,11 @@ class Perceiver:
     def _fixed_height_points(self, uv, heights, label, frame, camera, use_depth):
         uv = np.asarray(uv, float).reshape(-1, 2)
         if not use_depth:
-            return tuple(PosePoint((u, v), None, label) for u, v in uv)
-        xyz = self._positions(uv[:1], frame, camera)[0]
+            return tuple(PosePoint((u, v), None, label) for u, v in uv.tolist())
+        x, y, _z = self._positions(uv[:1], frame, camera)[0].tolist()
         return tuple(
-            PosePoint(tuple(p), (xyz[0], xyz[1], float(h)), label)
-            for p, h in zip(uv, heights, strict=True)
+            PosePoint(tuple(p), (x, y, h), label)
+            for p, h in zip(
+                uv.tolist(), np.asarray(heights, float).tolist(), strict=True
+            )
         )

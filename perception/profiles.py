@@ -84,6 +84,26 @@ class BagProfile:
         ):
             raise InvalidValueError("label_count", self.label_count, "an integer >= 1")
 
+    def scaled(self, area_factor: float, name: str | None = None) -> BagProfile:
+        """The same bag seen with pixel areas ``area_factor`` times larger.
+
+        Table 5's areas are pixels of a 640x480 image; a camera with focal
+        lengths fx', fy' sees areas (fx' * fy') / (fx * fy) times larger.
+        """
+        if not area_factor > 0:
+            raise InvalidValueError("area_factor", area_factor, "a factor > 0")
+        return BagProfile(
+            name or self.name,
+            self.area_threshold_px * area_factor,
+            self.opening_threshold_px * area_factor,
+            self.bag_area_max_px * area_factor,
+            self.opening_area_max_px * area_factor,
+            self.opening_length_m,
+            self.width_m,
+            self.material,
+            self.label_count,
+        )
+
     def to_dict(self) -> dict[str, Any]:
         """JSON/TOML-ready dict."""
         out = to_mapping(self)

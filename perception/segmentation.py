@@ -181,9 +181,15 @@ def segment(color_bgr: np.ndarray, settings: SegmentationSettings) -> Segmentati
         cu, cv = _centroid(bag_contour)
         bag_centroid = (cu + ox, cv + oy)
 
-    n, _, stats, centroids = cv2.connectedComponentsWithStats(label, connectivity=8)
-    keep = stats[1:, cv2.CC_STAT_AREA] >= s.min_label_area_px
-    label_centroids = centroids[1:][keep] + offset if n > 1 else np.zeros((0, 2))
+    # Contours + moments: much faster than connected components on a sparse mask.
+    contours, _ = cv2.findContours(label, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+    found = []
+    for c in contours:
+        mom = cv2.moments(c)
+        # m00 is the contour area; tiny blobs (a pixel or two) have m00 ~ 0.
+        if mom["m00"] >= s.min_label_area_px:
+            found.append((mom["m10"] / mom["m00"] + ox, mom["m01"] / mom["m00"] + oy))
+    label_centroids = np.array(found, dtype=float).reshape(-1, 2)
 
     cube_contour, cube_area = _largest(cube, s.min_cube_area_px)
     cube_px = cube_centroid = None
@@ -200,7 +206,7 @@ def segment(color_bgr: np.ndarray, settings: SegmentationSettings) -> Segmentati
         bag_contour_px=bag_px,
         bag_area_px=bag_area,
         bag_centroid_px=bag_centroid,
-        label_centroids_px=np.asarray(label_centroids, dtype=float).reshape(-1, 2),
+        label_centroids_px=label_centroids,
         cube_contour_px=cube_px,
         cube_area_px=cube_area,
         cube_centroid_px=cube_centroid,

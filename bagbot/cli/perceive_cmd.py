@@ -1,0 +1,130 @@
+"""``bagbot perceive``: classify one frame from files and show its pose points."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+from pathlib import Path
+
+import cv2
+
+from bagbot import registry
+from perception.cameras.files import load_frame
+from perception.errors import ImageReadError, MissingIntrinsicsError
+from perception.geometry import CameraSettings
+from perception.overlay import draw_overlay
+from perception.pipeline import Perceiver, PerceptionSettings
+from perception.profiles import BagProfile, load_profile
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    """Register ``bagbot perceive``."""
+    parser = subparsers.add_parser(
+        "perceive",
+        help="classify one RGB-D frame (state, areas, pose points)",
+        description=(
+            "Read a colour image (and optionally depth + intrinsics), classify the "
+            "task state and compute the afforded pose points. Without depth the "
+            "points have pixel coordinates only."
+        ),
+    )
+    parser.add_argument("color", metavar="COLOR", help="colour image (PNG/JPG)")
+    parser.add_argument("--depth", help="depth: 16-bit PNG in mm or .npy in metres")
+    parser.add_argument(
+        "--intrinsics", metavar="K.json", help="intrinsics JSON (needed with --depth)"
+    )
+    parser.add_argument(
+        "--bag",
+        default="bag1",
+        help="bag profile name (bag1, bag2, bag3) or a TOML file",
+    )
+    parser.add_argument(
+        "--camera",
+        metavar="CAMERA.toml",
+        help="camera pose TOML ([camera] table); default: the overhead cell camera",
+    )
+    parser.add_argument(
+        "--settings",
+        metavar="PERCEPTION.toml",
+        help="perception settings TOML ([perception] table)",
+    )
+    parser.add_argument(
+        "--method",
+        choices=("polygon", "paper"),
+        help="opening-area method (overrides settings)",
+    )
+    parser.add_argument(
+        "--json", action="store_true", help="print the observation as JSON"
+    )
+    parser.add_argument(
+        "--overlay",
+        metavar="OUT.png",
+        help="write the image with masks, contours, polygon, points and state",
+    )
+    parser.set_defaults(func=run)
+
+
+def _profile(name: str) -> BagProfile:
+    profiles = registry.default_plugins().bag_profiles
+    if name in profiles:
+        return profiles.get(name)
+    return load_profile(name)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Perceive the frame; print text or JSON; write the overlay if asked."""
+    if args.depth and not args.intrinsics:
+        raise MissingIntrinsicsError(f"--depth {args.depth} needs --intrinsics K.json")
+    frame = load_frame(args.color, args.depth, args.intrinsics)
+    settings = (
+        PerceptionSettings.from_toml(args.settings)
+        if args.settings
+        else PerceptionSettings()
+    )
+    if args.method:
+        settings = dataclasses.replace(settings, opening_method=args.method)
+    camera = None
+    if frame.intrinsics is not None:
+        cam_settings = (
+            CameraSettings.from_toml(args.camera) if args.camera else CameraSettings()
+        )
+        camera = cam_settings.model(frame.intrinsics)
+    perceiver = Perceiver(settings, _profile(args.bag), camera)
+    analysis = perceiver.analyze(frame)
+    obs = analysis.observation
+    if args.overlay:
+        out = Path(args.overlay)
+        if not cv2.imwrite(str(out), draw_overlay(frame.color_bgr, analysis)):
+            raise ImageReadError(
+                str(out), "could not write the overlay (PNG/JPG path expected)"
+            )
+    if args.json:
+        data = obs.to_dict()
+        data["rule"] = obs.extras["rule"]
+        data["positions"] = obs.extras["positions"]
+        print(json.dumps(data, indent=2))
+        return 0
+    print(f"state        {obs.state.label} ({obs.state.name})")
+    print(f"bag area     {obs.bag_area_px:.0f} px")
+    print(
+        f"opening area {obs.opening_area_px:.0f} px ({obs.extras['n_labels']} labels, {settings.opening_method})"
+    )
+    print(f"cube area    {obs.cube_area_px:.0f} px")
+    print(f"reason       {obs.reason}")
+    print(
+        f"points       P_s {len(obs.primary_points)}, D_s {len(obs.complementary_points)} ({obs.extras['positions']})"
+    )
+    for name, points in (("P", obs.primary_points), ("D", obs.complementary_points)):
+        for i, p in enumerate(points):
+            base = (
+                ""
+                if p.position_m is None
+                else "  base " + " ".join(f"{c:+.3f}" for c in p.position_m) + " m"
+            )
+            print(
+                f"  {name}[{i}] {p.label:<6} px ({p.pixel_uv[0]:.1f}, {p.pixel_uv[1]:.1f}){base}"
+            )
+    if args.overlay:
+        print(f"overlay      {args.overlay}")
+    return 0
