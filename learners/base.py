@@ -158,7 +158,9 @@ class TabularLearner:
         if next_space is not None:
             self._check_size(next_state, next_space)
         tables = self._table(state, space)
-        next_tables = self._table(next_state, next_space) if next_space else None
+        next_tables = (
+            self._table(next_state, next_space) if next_space is not None else None
+        )
         self._update(state, tables, action, reward, next_state, next_tables)
         self._steps[state] = self._steps.get(state, 0) + 1
 
