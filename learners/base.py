@@ -65,7 +65,13 @@ def check_reward(reward: Any) -> float:
 def check_next(
     next_state: Any, next_space: Any
 ) -> tuple[TaskState, ActionSpace | None]:
-    """The next state and its space; None exactly when the next state is terminal."""
+    """The next state and its space.
+
+    A terminal next state has no space (passing one is an error). A
+    non-terminal next state may come without one, e.g. when perception found
+    no pose points in the next frame; learners then use what they already know
+    of that state.
+    """
     next_state = TaskState.parse(next_state)
     if next_state.is_terminal:
         if next_space is not None:
@@ -74,9 +80,7 @@ def check_next(
             )
         return next_state, None
     if next_space is None:
-        raise InvalidValueError(
-            "next_space", None, f"the action space of {next_state} (it is not terminal)"
-        )
+        return next_state, None
     return next_state, check_space(next_state, next_space)
 
 
@@ -158,9 +162,10 @@ class TabularLearner:
         if next_space is not None:
             self._check_size(next_state, next_space)
         tables = self._table(state, space)
-        next_tables = (
-            self._table(next_state, next_space) if next_space is not None else None
-        )
+        if next_space is not None:
+            next_tables = self._table(next_state, next_space)
+        else:  # terminal (None), or a non-terminal state seen without its space
+            next_tables = self._tables.get(next_state)
         self._update(state, tables, action, reward, next_state, next_tables)
         self._steps[state] = self._steps.get(state, 0) + 1
 

@@ -4,7 +4,9 @@ Q(s, a) <- Q(s, a) + alpha * [R(s, a) + gamma * max_a' Q(s', a') - Q(s, a)]
 
 A terminal next state (s4 SUCCESS, s5 FAILURE) has value 0, so its target is
 the reward alone. The next state's table is created (at zero) when first met,
-which checks its space size like any other.
+which checks its space size like any other. A non-terminal next state passed
+without its space (no pose points in the next frame) is valued by the table
+the learner already has for it, or 0 if it has none.
 """
 
 from __future__ import annotations
@@ -105,7 +107,7 @@ class QLearner(TabularLearner):
         next_state: TaskState,
         next_tables: dict[str, np.ndarray] | None,
     ) -> None:
-        # Terminal next states (no table) are worth 0.
+        # Terminal next states (and unseen states given without a space) are worth 0.
         next_best = float(next_tables["q"].max()) if next_tables is not None else 0.0
         tables["q"][action] = q_update(
             float(tables["q"][action]),

@@ -111,14 +111,16 @@ def test_space_of_another_state_rejected():
         learner.select(S0, SPACE1)
 
 
-def test_next_space_must_match_terminality():
-    """next_space is None exactly for terminal next states."""
+def test_next_space_and_terminality():
+    """A terminal next state takes no space; a non-terminal one may come without one."""
     learner = PiLearner(seed=0)
     with pytest.raises(InvalidValueError, match="next_space"):
-        learner.update(S0, SPACE0, 0, 0.5, S1, None)
-    with pytest.raises(InvalidValueError, match="next_space"):
         learner.update(S0, SPACE0, 0, 0.5, TaskState.FAILURE, SPACE1)
+    with pytest.raises(InvalidValueError, match="action space of s1"):
+        learner.update(S0, SPACE0, 0, 0.5, S1, SPACE0)  # the space of another state
     learner.update(S0, SPACE0, 0, 0.5, TaskState.FAILURE, None)
+    learner.update(S0, SPACE0, 0, 0.5, S1, None)  # e.g. no pose points in the frame
+    assert learner.table(S0, "visits")[0] == 2
 
 
 @pytest.mark.parametrize(

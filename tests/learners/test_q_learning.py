@@ -47,6 +47,17 @@ def test_terminal_next_state_is_worth_zero():
     assert q.table(S2, "q")[0] == pytest.approx(0.1)
 
 
+def test_next_state_without_space_uses_known_values():
+    """A non-terminal next state passed without its space is valued by its known table."""
+    q = QLearner(seed=0, alpha=0.5, gamma=0.9)
+    q.update(S1, SP[S1], 0, 0.0, S2, None)  # s2 not seen yet: worth 0
+    assert q.table(S1, "q")[0] == pytest.approx(0.0)
+    q.update(S2, SP[S2], 4, 0.8, TaskState.FAILURE, None)  # Q(s2, 4) = 0.4
+    # Q(s1, 0) = 0 + 0.5 * (0.2 + 0.9 * 0.4 - 0) = 0.28
+    q.update(S1, SP[S1], 0, 0.2, S2, None)
+    assert q.table(S1, "q")[0] == pytest.approx(0.28)
+
+
 def test_greedy_follows_q():
     """Greedy is the argmax of the Q row."""
     q = QLearner(seed=0, alpha=1.0)
