@@ -10,14 +10,18 @@ speed at the last two grid points and the duration blows up. TOPP-RA (``toppra``
 parametrizer overshoots acceleration limits), which is sampled at the driver
 rate into a :class:`motion.trajectory.Trajectory`.
 
-TOPP-RA enforces the limits at its grid points only; between them the
-sampled velocity and acceleration can creep slightly above. The limits handed
-to TOPP-RA are therefore ``LIMIT_MARGIN`` (97 %) of the scaled limits, so the
-sampled trajectory stays within 100 % of them (tests allow 1e-6 relative).
+TOPP-RA enforces the limits at its grid points only; between them velocity
+and acceleration can creep above (a few percent on short paths). The limits
+handed to TOPP-RA are therefore ``LIMIT_MARGIN`` (97 %) of the scaled limits,
+the result is checked at every sample and midway between samples, and if it still creeps over 100 %
+TOPP-RA runs again with limits tightened by the excess (at most
+``MAX_RETIGHTEN`` times). Sampled values stay within the scaled limits (tests
+allow 1e-6 relative).
 """
 
 from __future__ import annotations
 
+import functools
 import logging
 import math
 
@@ -44,6 +48,8 @@ MIN_STEP_RAD = 1e-6
 #: TOPP-RA grid: this many grid points per waypoint interval, within the bounds below.
 GRID_PER_INTERVAL = 2
 MIN_GRIDPOINTS, MAX_GRIDPOINTS = 20, 120
+#: Re-runs of TOPP-RA with tighter limits if the dense check finds creep.
+MAX_RETIGHTEN = 4
 
 
 class TimingError(MotionError):
@@ -59,6 +65,29 @@ def _check_scale(name: str, value: float) -> float:
     if not math.isfinite(v) or not 0.0 < v <= 1.0:
         raise InvalidValueError(name, value, "a fraction in (0, 1]")
     return v
+
+
+@functools.lru_cache(maxsize=64)
+def _constraints(v_lim: tuple[float, ...], a_lim: tuple[float, ...]) -> tuple:
+    # cached: toppra's constructors format their arrays eagerly (~1 ms a call)
+    v, a = np.array(v_lim), np.array(a_lim)
+    return (
+        toppra.constraint.JointVelocityConstraint(np.column_stack([-v, v])),
+        toppra.constraint.JointAccelerationConstraint(np.column_stack([-a, a])),
+    )
+
+
+def _toppra(
+    path: toppra.SplineInterpolator, grid: NDArray, v_lim: NDArray, a_lim: NDArray
+):
+    constraints = list(_constraints(tuple(v_lim.tolist()), tuple(a_lim.tolist())))
+    algo = toppra.algorithm.TOPPRA(
+        constraints, path, gridpoints=grid, parametrizer="ParametrizeConstAccel"
+    )
+    traj = algo.compute_trajectory(0.0, 0.0)
+    if traj is None:
+        raise TimingError("TOPP-RA found the path infeasible under the scaled limits")
+    return traj
 
 
 def time_path(
@@ -119,36 +148,49 @@ def time_path(
         qs = np.vstack([qs[0], 0.5 * (qs[0] + qs[1]), qs[1]])
         ss = np.array([0.0, 0.5 * ss[1], ss[1]])
     path = toppra.SplineInterpolator(ss, qs, bc_type="not-a-knot")
-    v_lim = LIMIT_MARGIN * vs * model.v_max
-    a_lim = LIMIT_MARGIN * acs * model.a_max
-    constraints = [
-        toppra.constraint.JointVelocityConstraint(np.column_stack([-v_lim, v_lim])),
-        toppra.constraint.JointAccelerationConstraint(np.column_stack([-a_lim, a_lim])),
-    ]
+    v_cap = vs * model.v_max
+    a_cap = acs * model.a_max
     n_grid = int(
         np.clip(GRID_PER_INTERVAL * (len(ss) - 1) + 1, MIN_GRIDPOINTS, MAX_GRIDPOINTS)
     )
     grid = np.linspace(0.0, ss[-1], n_grid)
-    algo = toppra.algorithm.TOPPRA(
-        constraints, path, gridpoints=grid, parametrizer="ParametrizeConstAccel"
-    )
-    traj = algo.compute_trajectory(0.0, 0.0)
-    if traj is None:
-        raise TimingError("TOPP-RA found the path infeasible under the scaled limits")
-    duration = float(traj.duration)
-    if not math.isfinite(duration) or duration <= 0.0:
-        raise TimingError(f"non-positive duration {duration}")
+    margin = LIMIT_MARGIN
     dt = 1.0 / rate
-    n = math.floor(duration / dt + 1e-9)
-    t = np.arange(n + 1) * dt
-    if duration - t[-1] > 1e-9:
-        t = np.append(t, duration)
+    for _attempt in range(MAX_RETIGHTEN + 1):
+        traj = _toppra(path, grid, margin * v_cap, margin * a_cap)
+        duration = float(traj.duration)
+        if not math.isfinite(duration) or duration <= 0.0:
+            raise TimingError(f"non-positive duration {duration}")
+        n = math.floor(duration / dt + 1e-9)
+        t = np.arange(n + 1) * dt
+        if duration - t[-1] > 1e-9:
+            t = np.append(t, duration)
+        else:
+            t[-1] = duration
+        # the limits hold at TOPP-RA's grid points: check between samples too
+        # (midpoints), evaluating once per derivative order
+        t_all = np.empty(2 * t.size - 1)
+        t_all[0::2] = t
+        t_all[1::2] = 0.5 * (t[1:] + t[:-1])
+        qd_all = np.asarray(traj(t_all, 1))
+        qdd_all = np.asarray(traj(t_all, 2))
+        ratio = max(
+            float((np.abs(qd_all) / v_cap).max()),
+            float((np.abs(qdd_all) / a_cap).max()),
+        )
+        if ratio <= 1.0:
+            break
+        margin *= 0.99 / ratio
+        log.debug(
+            "timing creeps to %.4f of the limits; retightening to %.4f", ratio, margin
+        )
     else:
-        t[-1] = duration
-    t_eval = np.minimum(t, duration)
-    q = np.asarray(traj(t_eval))
-    qd = np.asarray(traj(t_eval, 1))
-    qdd = np.asarray(traj(t_eval, 2))
+        raise TimingError(
+            f"sampled limits exceeded by {ratio - 1.0:.2%} after retightening"
+        )
+    q = np.asarray(traj(t))
+    qd = qd_all[0::2].copy()
+    qdd = qdd_all[0::2].copy()
     # the path is exact at its ends; pin them so endpoints match the waypoints bit for bit
     q[0], q[-1] = qs[0], qs[-1]
     qd[0] = qd[-1] = 0.0

@@ -1,0 +1,114 @@
+"""Cartesian paths: straight-line servoing, tracking report, unreachable targets."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from motion.cartesian import JointPath, servo_line, servo_settings, servo_waypoints
+from motion.controller import make_controller
+from motion.errors import UnreachableTarget
+from motion.model import RobotModel
+from plugins.errors import InvalidValueError
+
+
+@pytest.fixture(scope="module")
+def robot() -> RobotModel:
+    return RobotModel.load()
+
+
+@pytest.fixture(params=["osqp", "placo"])
+def ctrl(request, robot: RobotModel):
+    return make_controller(request.param, robot, settings=servo_settings())
+
+
+def test_line_reaches_goal_and_reports(robot: RobotModel, ctrl) -> None:
+    """A line from home to a point above the table ends on it; TCP path is the FK of the joint path."""
+    goal = np.array([0.55, 0.10, 0.25])
+    path = servo_line(ctrl, robot.home_q, goal)
+    assert isinstance(path, JointPath)
+    assert path.q_rad.shape[1] == 7 and path.tcp_m.shape == (path.q_rad.shape[0], 3)
+    assert path.q_rad[0] == pytest.approx(robot.home_q)
+    assert path.final_error_m < 1e-3 and path.final_angle_error_rad < 0.01
+    fk = np.array([robot.tcp_position(q) for q in path.q_rad])
+    assert fk == pytest.approx(path.tcp_m, abs=1e-12)
+    assert path.max_deviation_m < 0.02
+    assert path.q_rad.shape[0] < 40  # few ticks per segment: the plan budget needs it
+    q_rad, tcp_m = path  # unpacks
+    assert q_rad is path.q_rad and tcp_m is path.tcp_m
+    assert set(path.report()) >= {"max_deviation_m", "final_error_m", "waypoints"}
+
+
+def test_vertical_descent_stays_straight(robot: RobotModel, ctrl) -> None:
+    """A descent starting tool-down stays on the vertical line within a millimetre."""
+    above = servo_line(ctrl, robot.home_q, np.array([0.5, -0.1, 0.3]))
+    down = servo_line(ctrl, above.q_end, np.array([0.5, -0.1, 0.06]))
+    assert down.max_deviation_m < 1e-3
+    assert np.abs(down.tcp_m[:, :2] - [0.5, -0.1]).max() < 1e-3
+
+
+def test_contact_goes_lower_than_free(robot: RobotModel, ctrl) -> None:
+    """Fingertips may reach the contact margin only in the contact phase."""
+    above = servo_line(ctrl, robot.home_q, np.array([0.5, 0.0, 0.1]))
+    low = np.array([0.5, 0.0, 0.018])
+    path = servo_line(ctrl, above.q_end, low, contact=True)
+    assert path.final_error_m < 1e-3
+    for q in path.q_rad:
+        assert robot.clearances(q, contact=True).min() >= -1e-9
+    with pytest.raises(UnreachableTarget) as info:
+        servo_line(ctrl, above.q_end, low, contact=False)
+    assert info.value.reason == "table"
+
+
+@pytest.mark.parametrize(
+    ("goal", "reason"),
+    [
+        ((0.5, 0.0, -0.02), "table"),
+        ((1.2, 0.0, 0.2), "workspace"),
+        ((0.5, 0.9, 0.2), "workspace"),
+        ((0.5, 0.0, 0.9), "workspace"),
+    ],
+)
+def test_unreachable_raises_with_reason(
+    robot: RobotModel, ctrl, goal, reason: str
+) -> None:
+    """Below the table or outside the box: UnreachableTarget, never a truncated path."""
+    with pytest.raises(UnreachableTarget) as info:
+        servo_line(ctrl, robot.home_q, np.array(goal))
+    assert info.value.reason.startswith(reason)
+
+
+def test_bad_goal_values(robot: RobotModel, ctrl) -> None:
+    """NaN or misshaped goals raise InvalidValueError."""
+    with pytest.raises(InvalidValueError):
+        servo_line(ctrl, robot.home_q, np.array([np.nan, 0.0, 0.2]))
+    with pytest.raises(InvalidValueError):
+        servo_line(ctrl, robot.home_q, np.array([0.5, 0.0]))
+
+
+def test_waypoints_through_segments(robot: RobotModel, ctrl) -> None:
+    """A waypoint path visits every corner; segment ends are indexed."""
+    goals = [
+        np.array([0.55, 0.1, 0.2]),
+        np.array([0.4, -0.2, 0.2]),
+        np.array([0.4, -0.2, 0.06]),
+    ]
+    path = servo_waypoints(ctrl, robot.home_q, goals)
+    assert len(path.segments) == 3
+    for end, g in zip(path.segments, goals, strict=True):
+        assert np.linalg.norm(path.tcp_m[end] - g) < 1e-3
+
+
+def test_unreachable_far_corner_under_table_margin(robot: RobotModel) -> None:
+    """A box corner the arm cannot reach low enough raises, with the joint path kept out."""
+    ctrl = make_controller("osqp", robot, settings=servo_settings())
+    start = servo_line(ctrl, robot.home_q, np.array([0.5, 0.0, 0.2]))
+    with pytest.raises(UnreachableTarget) as info:
+        servo_line(ctrl, start.q_end, np.array([0.26, 0.44, 0.02]))
+    assert info.value.reason in {
+        "table",
+        "not converged",
+    } or info.value.reason.startswith(
+        ("joint limits", "singularity", "path deviation", "infeasible")
+    )
+    assert "q_rad" in (info.value.detail or {}) or info.value.reason.startswith("path")

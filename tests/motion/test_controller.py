@@ -1,0 +1,168 @@
+"""The Cartesian QP controller: registry, hard rows, limits, and osqp vs placo."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from motion.controller import (
+    BACKENDS,
+    ControllerSettings,
+    down_rotation,
+    make_controller,
+)
+from motion.model import RobotModel
+from plugins.errors import InvalidValueError, UnknownNameError
+
+TARGETS = [
+    np.array([0.55, 0.10, 0.25]),
+    np.array([0.45, -0.25, 0.15]),
+    np.array([0.70, 0.20, 0.40]),
+    np.array([0.50, 0.00, 0.06]),
+]
+
+
+@pytest.fixture(scope="module")
+def robot() -> RobotModel:
+    return RobotModel.load()
+
+
+def _run(ctrl, target, ticks: int, contact: bool = False) -> None:
+    for _ in range(ticks):
+        ctrl.step(target, contact=contact)
+
+
+def test_registry_names_and_unknown(robot: RobotModel) -> None:
+    """Both backends are registered; an unknown name lists the known ones."""
+    assert set(BACKENDS) == {"osqp", "placo"}
+    for name in BACKENDS:
+        assert make_controller(name, robot).name == name
+    with pytest.raises(UnknownNameError, match="osqp, placo"):
+        make_controller("cvxpy", robot)
+
+
+def test_bad_settings_rejected() -> None:
+    """Negative dt, gains outside (0, 1] and unknown orientation modes raise."""
+    with pytest.raises(InvalidValueError, match="dt_s"):
+        ControllerSettings(dt_s=0.0)
+    with pytest.raises(InvalidValueError, match="damper_gain"):
+        ControllerSettings(damper_gain=1.5)
+    with pytest.raises(InvalidValueError, match="orientation"):
+        ControllerSettings(orientation="sideways")
+    with pytest.raises(InvalidValueError, match="speed_scale"):
+        ControllerSettings(speed_scale=0.0)
+
+
+@pytest.mark.parametrize("name", ["osqp", "placo"])
+def test_reaches_targets_pointing_down(robot: RobotModel, name: str) -> None:
+    """Each backend servoes the TCP onto reachable targets with the tool pointing down."""
+    ctrl = make_controller(name, robot, settings=ControllerSettings(dt_s=0.02))
+    ctrl.reset(robot.home_q)
+    for target in TARGETS:
+        _run(ctrl, target, 250)
+        pose = robot.tcp_pose(ctrl.q)
+        assert np.linalg.norm(pose[:3, 3] - target) < 1e-3, (name, target)
+        assert pose[:3, 2] == pytest.approx([0, 0, -1], abs=1e-3)
+        assert ctrl.info.ok
+
+
+def test_backends_end_at_the_same_place(robot: RobotModel) -> None:
+    """Osqp and placo fed the same target stream end within 1 mm of each other."""
+    settings = ControllerSettings(dt_s=0.02)
+    ends = {}
+    for name in ("osqp", "placo"):
+        ctrl = make_controller(name, robot, settings=settings)
+        ctrl.reset(robot.home_q)
+        tcp = []
+        for target in TARGETS:
+            _run(ctrl, target, 200)
+            tcp.append(robot.tcp_position(ctrl.q))
+        ends[name] = (np.array(tcp), ctrl.q.copy())
+    assert np.abs(ends["osqp"][0] - ends["placo"][0]).max() < 1e-3
+    # redundancy and free yaw: the same posture term keeps the joints close, not equal
+    assert np.abs(ends["osqp"][1] - ends["placo"][1]).max() < 0.25
+
+
+@pytest.mark.parametrize("name", ["osqp", "placo"])
+def test_table_never_crossed(robot: RobotModel, name: str) -> None:
+    """A target below the table: every sphere stays above table + margin, each tick."""
+    ctrl = make_controller(name, robot, settings=ControllerSettings(dt_s=0.02))
+    ctrl.reset(robot.home_q)
+    below = np.array([0.5, 0.05, -0.10])
+    worst_free, worst_contact = np.inf, np.inf
+    for _ in range(150):
+        ctrl.step(below, contact=False)
+        worst_free = min(worst_free, robot.clearances(ctrl.q, contact=False).min())
+    assert worst_free >= -1e-6
+    # holding there is exact: nothing sinks below the free margin
+    assert robot.clearances(ctrl.q, contact=False).min() < 0.01  # it did press down
+    for _ in range(150):
+        ctrl.step(below, contact=True)
+        worst_contact = min(worst_contact, robot.clearances(ctrl.q, contact=True).min())
+    assert worst_contact >= -1e-6
+    tips_z = robot.fingertip_positions(ctrl.q)[:, 2]
+    # in contact the fingertips came down past the free margin, to the contact margin
+    assert tips_z.min() - 0.01 < robot.cell.table_margin_m
+    assert robot.clearances(ctrl.q, contact=True).min() < 0.005
+
+
+def test_osqp_hard_rows_hold(robot: RobotModel) -> None:
+    """Every osqp tick satisfies its sphere rows to 1e-6 and its joint-step box exactly."""
+    ctrl = make_controller("osqp", robot, settings=ControllerSettings(dt_s=0.02))
+    ctrl.reset(robot.home_q)
+    rng = np.random.default_rng(3)
+    for k in range(300):
+        target = (
+            np.array([0.5, 0.0, -0.05])
+            if k % 100 < 50
+            else rng.uniform([0.3, -0.4, 0.0], [0.8, 0.4, 0.5])
+        )
+        q = ctrl.q.copy()
+        kin = robot.kinematics(q)
+        rhs = ctrl.damper_rhs(kin, contact=k % 2 == 0)
+        lo, hi = ctrl.step_bounds(q)
+        dq = ctrl.step(target, contact=k % 2 == 0)
+        assert np.all(dq >= lo) and np.all(dq <= hi)
+        assert np.all(kin.sphere_jz @ dq - rhs >= -1e-6)
+        assert np.all(np.abs(dq) <= ctrl.dq_max + 1e-15)
+
+
+@pytest.mark.parametrize("name", ["osqp", "placo"])
+def test_joint_limits_with_guard_band(robot: RobotModel, name: str) -> None:
+    """Driving A1 towards its limit stops at the limit minus the guard band."""
+    ctrl = make_controller(
+        name, robot, settings=ControllerSettings(dt_s=0.05, speed_scale=1.0)
+    )
+    q0 = robot.home_q.copy()
+    q0[0] = robot.q_max[0] - 0.2
+    ctrl.reset(q0)
+    p = robot.tcp_position(q0)
+    behind = np.array([-abs(p[0]), -0.05, p[2]])  # needs A1 past +170 deg
+    for _ in range(200):
+        ctrl.step(behind)
+        assert np.all(ctrl.q <= robot.q_max - robot.cell.guard_band_rad + 1e-9)
+        assert np.all(ctrl.q >= robot.q_min + robot.cell.guard_band_rad - 1e-9)
+
+
+@pytest.mark.parametrize("name", ["osqp", "placo"])
+def test_yaw_set(robot: RobotModel, name: str) -> None:
+    """With yaw set, the tool's x axis ends at that yaw and the tool still points down."""
+    yaw = 0.6
+    ctrl = make_controller(
+        name, robot, settings=ControllerSettings(dt_s=0.02, yaw_rad=yaw)
+    )
+    ctrl.reset(robot.home_q)
+    _run(ctrl, np.array([0.55, 0.0, 0.2]), 300)
+    rot = robot.tcp_pose(ctrl.q)[:3, :3]
+    assert rot == pytest.approx(down_rotation(yaw), abs=2e-3)
+
+
+def test_full_pose_target(robot: RobotModel) -> None:
+    """A (4, 4) pose target is tracked in position and full orientation."""
+    ctrl = make_controller("osqp", robot, settings=ControllerSettings(dt_s=0.02))
+    ctrl.reset(robot.home_q)
+    pose = np.eye(4)
+    pose[:3, :3] = down_rotation(-0.4)
+    pose[:3, 3] = [0.5, 0.15, 0.3]
+    _run(ctrl, pose, 300)
+    assert robot.tcp_pose(ctrl.q) == pytest.approx(pose, abs=2e-3)

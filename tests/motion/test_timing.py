@@ -1,0 +1,123 @@
+"""TOPP-RA timing: limits respected after sampling, endpoints, bad scaling."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from motion.cell import Cell
+from motion.model import RobotModel
+from motion.timing import time_path
+from plugins.errors import InvalidValueError
+
+#: Sampled |qd|, |qdd| may exceed the scaled limits by this relative amount at most
+#: (TOPP-RA runs at 97 % of them; see motion/timing.py).
+REL_TOL = 1e-6
+
+
+@pytest.fixture(scope="module")
+def robot() -> RobotModel:
+    return RobotModel.load()
+
+
+def _wavy_path(robot: RobotModel, seed: int, m: int, span: float) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    q0 = robot.home_q
+    q1 = np.clip(q0 + rng.uniform(-span, span, 7), robot.q_min + 0.1, robot.q_max - 0.1)
+    s = np.linspace(0.0, 1.0, m)[:, None]
+    bend = 0.05 * np.sin(np.pi * s) * rng.uniform(-1, 1, 7)
+    return q0 + s * (q1 - q0) + bend
+
+
+def _assert_within(robot: RobotModel, traj, vs: float, acs: float) -> None:
+    assert np.all(np.abs(traj.qd) <= vs * robot.v_max * (1 + REL_TOL))
+    assert np.all(np.abs(traj.qdd) <= acs * robot.a_max * (1 + REL_TOL))
+
+
+@pytest.mark.parametrize("speed_scale", [0.1, 0.5, 1.0])
+def test_limits_hold_after_sampling(robot: RobotModel, speed_scale: float) -> None:
+    """Sampled qd and qdd stay within the scaled limits; duration positive; endpoints exact."""
+    qs = _wavy_path(robot, 1, 15, 0.8)
+    traj = time_path(qs, robot, speed_scale=speed_scale)
+    _assert_within(robot, traj, speed_scale, robot.cell.accel_scale)
+    assert traj.duration > 0
+    assert traj.q[0] == pytest.approx(qs[0], abs=1e-12)
+    assert traj.q[-1] == pytest.approx(qs[-1], abs=1e-12)
+    assert np.abs(traj.qd[0]).max() == 0.0 and np.abs(traj.qd[-1]).max() == 0.0
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    seed=st.integers(0, 10_000),
+    m=st.integers(2, 40),
+    span=st.floats(0.01, 1.5),
+    vs=st.floats(0.05, 1.0),
+    acs=st.floats(0.05, 1.0),
+)
+def test_limits_hold_for_random_paths(
+    robot: RobotModel, seed, m, span, vs, acs
+) -> None:
+    """Any path, any scaling: sampled velocities and accelerations within the scaled limits."""
+    qs = _wavy_path(robot, seed, m, span)
+    traj = time_path(qs, robot, speed_scale=vs, accel_scale=acs)
+    _assert_within(robot, traj, vs, acs)
+    assert traj.q[-1] == pytest.approx(qs[-1], abs=1e-12)
+
+
+def test_sampled_at_driver_rate(robot: RobotModel) -> None:
+    """Samples are 1 / rate apart (the last one lands on the end), the cell's rate by default."""
+    qs = _wavy_path(robot, 2, 10, 0.5)
+    traj = time_path(qs, robot)
+    dt = np.diff(traj.t)
+    assert dt[:-1] == pytest.approx(1.0 / robot.cell.driver_rate_hz)
+    assert 0 < dt[-1] <= 1.0 / robot.cell.driver_rate_hz + 1e-12
+    fast = time_path(qs, robot, rate_hz=500.0)
+    assert np.diff(fast.t)[:-1] == pytest.approx(0.002)
+    assert fast.duration == pytest.approx(traj.duration, rel=1e-9)
+
+
+def test_slower_scale_takes_longer(robot: RobotModel) -> None:
+    """Halving the speed scale makes the motion take longer."""
+    qs = _wavy_path(robot, 3, 12, 0.7)
+    assert (
+        time_path(qs, robot, speed_scale=0.25).duration
+        > time_path(qs, robot, speed_scale=0.5).duration
+    )
+
+
+@pytest.mark.parametrize("scale", [0.0, -0.5, 1.5, float("nan")])
+def test_bad_speed_scale(robot: RobotModel, scale: float) -> None:
+    """Zero, negative, > 1 or NaN speed scaling raises InvalidValueError naming it."""
+    with pytest.raises(InvalidValueError, match="speed_scale"):
+        time_path(_wavy_path(robot, 4, 5, 0.3), robot, speed_scale=scale)
+
+
+def test_bad_paths(robot: RobotModel) -> None:
+    """NaN paths, wrong shapes and bad rates raise InvalidValueError."""
+    qs = _wavy_path(robot, 5, 5, 0.3)
+    bad = qs.copy()
+    bad[2, 3] = np.nan
+    with pytest.raises(InvalidValueError):
+        time_path(bad, robot)
+    with pytest.raises(InvalidValueError):
+        time_path(qs[:, :6], robot)
+    with pytest.raises(InvalidValueError):
+        time_path(qs, robot, rate_hz=0.0)
+
+
+def test_still_path_is_one_sample(robot: RobotModel) -> None:
+    """A path that does not move gives a single sample at rest."""
+    traj = time_path(np.tile(robot.home_q, (4, 1)), robot)
+    assert traj.t.shape == (1,) and traj.duration == 0.0
+    assert traj.q[0] == pytest.approx(robot.home_q)
+
+
+def test_cell_scaling_used_by_default(robot: RobotModel) -> None:
+    """Without arguments, the cell's speed and acceleration scaling apply."""
+    qs = _wavy_path(robot, 6, 10, 0.6)
+    slow_cell = Cell(speed_scale=0.2, accel_scale=0.2)
+    traj = time_path(qs, robot, slow_cell)
+    _assert_within(robot, traj, 0.2, 0.2)
+    assert traj.duration > time_path(qs, robot).duration
