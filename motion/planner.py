@@ -148,6 +148,28 @@ class Planner:
             )
         return qa
 
+    def _check_start(self, q: Sequence[float]) -> NDArray[np.float64]:
+        """A start configuration: inside the guarded limits, TCP in the box, spheres clear."""
+        qa = self._check_q("start_q", q)
+        centres, tcp = self.checker.points(qa[None, :])
+        if not self.cell.in_workspace(tcp[0]):
+            raise InvalidValueError(
+                "start_q",
+                [round(float(v), 4) for v in qa],
+                f"a configuration with the TCP inside the workspace box (TCP at "
+                f"{[round(float(v), 4) for v in tcp[0]]} m)",
+            )
+        bottom = centres[0, :, 2] - self.checker.sphere_radii - self.cell.table_z_m
+        k = int(np.argmin(bottom - self.cell.table_margin_m))
+        if bottom[k] < self.cell.table_margin_m:
+            raise InvalidValueError(
+                "start_q",
+                [round(float(v), 4) for v in qa],
+                f"a configuration clear of the table ({self.checker.sphere_names[k]} is "
+                f"{bottom[k]:.4f} m above it, margin {self.cell.table_margin_m} m)",
+            )
+        return qa
+
     def _check_target(self, name: str, point: Sequence[float] | None) -> Vec3:
         """A bag/object point: finite, above the table, inside the workspace box."""
         xyz = check_point(name, point)
@@ -249,7 +271,7 @@ class Planner:
             raise InvalidValueError(
                 "primitive pair", f"{first.value}+{second.value}", f"one of {valid}"
             )
-        q0 = self._check_q("start_q", self.start_q if start_q is None else start_q)
+        q0 = self._check_start(self.start_q if start_q is None else start_q)
         start_tcp = tuple(float(v) for v in self.model.tcp_position(q0))
         sequences: list[PrimitiveMoves] = []
         targets: dict[str, Vec3] = {}
