@@ -1,0 +1,186 @@
+"""Motion benchmark: controller tick (osqp vs placo), TOPP-RA per segment, a primitive-pair plan.
+
+Run: ``.venv/bin/python benchmarks/motion.py [--ticks N] [--plans N]``. Prints one table.
+Both controller backends run on the same target stream in the same process; a
+tick is timed end to end (FK, Jacobians, QP build, solve). The plan row needs
+``motion.planner`` and is skipped if it is not importable.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+# this file is called motion.py: keep its folder from shadowing the motion package
+_here = str(Path(__file__).resolve().parent)
+sys.path[:] = [p for p in sys.path if str(Path(p or ".").resolve()) != _here]
+
+import numpy as np  # noqa: E402
+
+from motion.cartesian import servo_line, servo_settings  # noqa: E402
+from motion.controller import ControllerSettings, make_controller  # noqa: E402
+from motion.model import RobotModel  # noqa: E402
+from motion.timing import time_path  # noqa: E402
+
+
+def target_stream(n: int, seed: int = 0) -> list[np.ndarray]:
+    """A stream of TCP targets: random points held for 40 ticks each, some near the table."""
+    rng = np.random.default_rng(seed)
+    out: list[np.ndarray] = []
+    while len(out) < n:
+        p = rng.uniform([0.35, -0.35, 0.0], [0.75, 0.35, 0.45])
+        out.extend([p] * 40)
+    return out[:n]
+
+
+def bench_ticks(model: RobotModel, name: str, targets: list[np.ndarray]) -> np.ndarray:
+    """Per-tick wall time (s) of backend ``name`` on ``targets`` (contact phase every other hold)."""
+    ctrl = make_controller(name, model, settings=ControllerSettings(dt_s=0.01))
+    ctrl.reset(model.home_q)
+    for t in targets[:200]:  # warm-up
+        ctrl.step(t)
+    ctrl.reset(model.home_q)
+    times = np.empty(len(targets))
+    clock = time.perf_counter
+    for k, t in enumerate(targets):
+        contact = (k // 40) % 2 == 1
+        t0 = clock()
+        ctrl.step(t, contact)
+        times[k] = clock() - t0
+    return times
+
+
+def bench_segments(model: RobotModel, n: int) -> tuple[np.ndarray, np.ndarray, int]:
+    """(servo times, TOPP-RA times, mean waypoints) for n straight segments between random points."""
+    ctrl = make_controller("osqp", model, settings=servo_settings())
+    rng = np.random.default_rng(1)
+    q = servo_line(ctrl, model.home_q, np.array([0.5, 0.0, 0.3])).q_end
+    servo_t, topp_t, sizes = [], [], []
+    while len(topp_t) < n:
+        goal = rng.uniform([0.35, -0.35, 0.06], [0.75, 0.35, 0.45])
+        t0 = time.perf_counter()
+        try:
+            path = servo_line(ctrl, q, goal)
+        except Exception:
+            continue
+        t1 = time.perf_counter()
+        time_path(path.q_rad, model)
+        t2 = time.perf_counter()
+        servo_t.append(t1 - t0)
+        topp_t.append(t2 - t1)
+        sizes.append(path.q_rad.shape[0])
+        q = path.q_end
+    return np.array(servo_t), np.array(topp_t), int(np.mean(sizes))
+
+
+def bench_plans(model: RobotModel, n: int) -> np.ndarray | None:
+    """Times (s) of full primitive-pair plans, if part B's planner is importable."""
+    try:
+        from motion.planner import Planner  # optional: built by motion part B
+        from plugins.states import Primitive
+    except ImportError:
+        print("(plan row skipped: motion.planner is not importable)")
+        return None
+    try:
+        planner = Planner(model, model.cell, backend="osqp")
+        rng = np.random.default_rng(2)
+        times = []
+        for _ in range(n):
+            at = tuple(rng.uniform([0.45, -0.2, 0.02], [0.65, 0.2, 0.02]).tolist())
+            t0 = time.perf_counter()
+            planner.plan_primitive(
+                Primitive.GRASP, at, height_m=0.2, complementary=Primitive.LIFT
+            )
+            times.append(time.perf_counter() - t0)
+        return np.array(times)
+    except Exception as exc:
+        print(f"(plan row skipped: {type(exc).__name__}: {exc})")
+        return None
+
+
+def us(x: float) -> str:
+    """Format seconds as microseconds."""
+    return f"{x * 1e6:9.1f} us"
+
+
+def ms(x: float) -> str:
+    """Format seconds as milliseconds."""
+    return f"{x * 1e3:9.2f} ms"
+
+
+def main() -> None:
+    """Run every row and print the table."""
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--ticks", type=int, default=5000)
+    ap.add_argument("--segments", type=int, default=40)
+    ap.add_argument("--plans", type=int, default=20)
+    args = ap.parse_args()
+    model = RobotModel.load()
+    targets = target_stream(args.ticks)
+    t_osqp = bench_ticks(model, "osqp", targets)
+    t_placo = bench_ticks(model, "placo", targets)
+    servo_t, topp_t, m = bench_segments(model, args.segments)
+    plans = bench_plans(model, args.plans)
+    rows = [
+        (
+            "controller tick osqp",
+            us(np.median(t_osqp)),
+            us(np.percentile(t_osqp, 99)),
+            "target <= 60 / 150 us",
+        ),
+        (
+            "controller tick placo",
+            us(np.median(t_placo)),
+            us(np.percentile(t_placo, 99)),
+            "same target stream",
+        ),
+        (
+            "ratio osqp / placo",
+            f"{np.median(t_osqp) / np.median(t_placo):9.2f} x ",
+            f"{np.percentile(t_osqp, 99) / np.percentile(t_placo, 99):9.2f} x ",
+            "median, p99",
+        ),
+        (
+            "servo one segment (osqp)",
+            ms(np.median(servo_t)),
+            ms(np.percentile(servo_t, 99)),
+            f"~{m} waypoints",
+        ),
+        (
+            "TOPP-RA one segment",
+            ms(np.median(topp_t)),
+            ms(np.percentile(topp_t, 99)),
+            f"{len(topp_t)} segments",
+        ),
+    ]
+    if plans is not None:
+        rows.append(
+            (
+                "plan grasp+lift (osqp)",
+                ms(np.median(plans)),
+                ms(np.percentile(plans, 99)),
+                "target median <= 30 ms",
+            )
+        )
+    else:
+        rows.append(
+            (
+                "plan grasp+lift",
+                "      n/a",
+                "      n/a",
+                "motion.planner not available",
+            )
+        )
+    print(f"{'row':28s} {'median':>12s} {'p99':>12s}  note")
+    print("-" * 76)
+    for name, med, p99, note in rows:
+        print(f"{name:28s} {med:>12s} {p99:>12s}  {note}")
+    print(
+        f"({len(targets)} ticks per backend; {args.segments} segments; {args.plans} plans)"
+    )
+
+
+if __name__ == "__main__":
+    main()
