@@ -271,6 +271,19 @@ class Planner:
             raise InvalidValueError(
                 "primitive pair", f"{first.value}+{second.value}", f"one of {valid}"
             )
+        uses_height = Primitive.LIFT in (first, second)
+        if height_m is not None and not uses_height:
+            raise InvalidValueError(
+                "height_m", height_m, "no height: only LIFT (e.g. grasp+lift) takes one"
+            )
+        if (
+            to_m is not None
+            and second is None
+            and first not in COMPLEMENTARY_PRIMITIVES
+        ):
+            raise InvalidValueError(
+                "to_m", to_m, f"no second point for {first.value} alone (give a pair)"
+            )
         q0 = self._check_start(self.start_q if start_q is None else start_q)
         start_tcp = tuple(float(v) for v in self.model.tcp_position(q0))
         sequences: list[PrimitiveMoves] = []

@@ -1,0 +1,139 @@
+"""Tests of ``bagbot dry-run``: the report, --export re-checked from the URDF, --plot, exit codes."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from bagbot.cli.main import main
+from motion.check import check_arrays
+from motion.model import urdf_path
+
+GRASP = ["dry-run", "grasp", "--at", "0.55,0.0,0.02"]
+
+
+def test_grasp_json_report_is_feasible(capsys) -> None:
+    """The JSON report of a grasp on the default table is feasible and names the cell."""
+    assert main([*GRASP, "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["feasible"] and report["checked"]
+    assert report["duration_s"] > 0
+    assert report["final_tcp_error_m"] < 2e-3
+    cell = report["cell"]
+    assert cell["table_z_m"] == 0.0 and cell["tcp_offset_m"] == 0.15
+    assert cell["speed_scale"] == 0.5 and cell["contact_margin_m"] == 0.005
+    assert set(report["min_clearance"]) >= {"fingertip_left", "link7", "wrist"}
+    assert all(b["min_slack_m"] >= 0 for b in report["min_clearance"].values())
+    for j in report["joints"].values():
+        assert j["peak_qd_over_limit"] <= 1.01 and j["peak_qdd_over_limit"] <= 1.05
+    assert report["executed"]["success"]
+
+
+def test_text_report(capsys) -> None:
+    """The text report lists segments, clearances and joint peaks."""
+    assert (
+        main(
+            [
+                "dry-run",
+                "scratch+drag",
+                "--at",
+                "0.5,-0.1,0.01",
+                "--to",
+                "0.62,0.1,0.01",
+            ]
+        )
+        == 0
+    )
+    out = capsys.readouterr().out
+    assert (
+        "feasible: yes" in out and "scratch.descend" in out and "fingertip_left" in out
+    )
+
+
+def test_export_passes_the_check_from_the_urdf_alone(tmp_path, capsys) -> None:
+    """--export writes t, q, qd, qdd, tcp that pass check_arrays rebuilt from the URDF."""
+    path = tmp_path / "traj.npz"
+    assert (
+        main([*GRASP, "--height", "0.25", "--export", str(path)]) == 2
+    )  # grasp alone + height
+    capsys.readouterr()
+    assert (
+        main(
+            [
+                "dry-run",
+                "grasp+lift",
+                "--at",
+                "0.55,0.0,0.02",
+                "--height",
+                "0.25",
+                "--export",
+                str(path),
+                "--json",
+            ]
+        )
+        == 0
+    )
+    capsys.readouterr()
+    data = np.load(path)
+    n = data["t"].size
+    assert data["q"].shape == data["qd"].shape == data["qdd"].shape == (n, 7)
+    assert data["tcp"].shape == (n, 3)
+    found = check_arrays(
+        data["t"],
+        data["q"],
+        data["qd"],
+        data["qdd"],
+        urdf=str(urdf_path()),
+        contact=data["contact"],
+        speed_scale=float(data["speed_scale"]),
+    )
+    assert found == []
+
+
+def test_plot_writes_a_png(tmp_path, capsys) -> None:
+    """--plot writes a PNG file."""
+    out = tmp_path / "plot.png"
+    assert main([*GRASP, "--plot", str(out)]) == 0
+    capsys.readouterr()
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["dry-run", "grasp", "--at", "nan,0,0.02"],
+        ["dry-run", "grasp", "--at", "0.5,inf,0.02"],
+        ["dry-run", "grasp", "--at", "0.5,0.0"],
+        ["dry-run", "grasp", "--at", "a,b,c"],
+        ["dry-run", "grasp", "--at", "2.0,0.0,0.02"],
+        ["dry-run", "grasp", "--at=0.5,0.0,-0.05"],
+        ["dry-run", "shake", "--at", "0.5,0.0,0.02"],
+        ["dry-run", "grasp+drag", "--at", "0.5,0.0,0.02", "--to", "0.6,0,0.02"],
+        ["dry-run", "grasp+lift", "--at", "0.5,0.0,0.02", "--height=-0.1"],
+        ["dry-run", "grasp", "--at", "0.5,0.0,0.02", "--speed-scale", "0"],
+        ["dry-run", "grasp", "--at", "0.5,0.0,0.02", "--speed-scale=-1"],
+        [
+            "dry-run",
+            "grasp",
+            "--at",
+            "0.5,0.0,0.02",
+            "--cell",
+            "/nonexistent/cell.toml",
+        ],
+    ],
+)
+def test_bad_input_exits_2(argv: list[str], capsys) -> None:
+    """Bad input: one line on stderr naming the problem, exit code 2."""
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("bagbot: error:")
+
+
+def test_broken_cell_file_exits_2(tmp_path, capsys) -> None:
+    """A cell TOML with an unknown key exits 2 naming the key."""
+    bad = tmp_path / "cell.toml"
+    bad.write_text("[cell]\ntable_hight = 0.1\n")
+    assert main([*GRASP, "--cell", str(bad)]) == 2
+    assert "table_hight" in capsys.readouterr().err
