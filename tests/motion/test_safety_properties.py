@@ -1,0 +1,142 @@
+"""Safety properties (hypothesis): every returned plan passes the independent check;
+unsafe requests raise instead of producing a violating plan.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from motion.check import PlanChecker
+from motion.errors import MotionError
+from motion.planner import Planner
+from plugins.errors import InvalidValueError
+
+PAIRS = (("grasp", "lift"), ("scratch", "drag"), ("pick", "place"), ("close", "carry"))
+_PLANNER: Planner | None = None
+_CHECKER: PlanChecker | None = None
+
+
+def _tools() -> tuple[Planner, PlanChecker]:
+    global _PLANNER, _CHECKER
+    if _PLANNER is None:
+        _PLANNER = Planner()
+        _CHECKER = PlanChecker(cell=_PLANNER.cell)
+    assert _CHECKER is not None
+    return _PLANNER, _CHECKER
+
+
+# Points: x, y beyond the workspace box on every side, z from below the table up.
+coord_x = st.floats(0.0, 1.1)
+coord_y = st.floats(-0.75, 0.75)
+coord_z = st.floats(-0.1, 0.35)
+points = st.tuples(coord_x, coord_y, coord_z)
+offsets = st.lists(st.floats(-0.3, 0.3), min_size=7, max_size=7)
+
+
+def _outcome(planner: Planner, checker: PlanChecker, request: dict) -> str:
+    """Plan ``request``: a raise of an allowed kind, or a plan that passes a fresh check."""
+    try:
+        plan = planner.plan_primitive(**request)
+    except (MotionError, InvalidValueError) as exc:
+        assert str(exc)  # every refusal says why
+        return type(exc).__name__
+    assert plan.checked
+    found = checker.check_plan(
+        plan, planner.speed_scale, start_q=request.get("start_q")
+    )
+    assert found == [], found
+    return "feasible"
+
+
+@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    pair=st.sampled_from(PAIRS),
+    at=points,
+    to=st.tuples(coord_x, coord_y, st.floats(-0.1, 0.7)),
+    height=st.floats(-0.1, 0.6),
+    start=st.one_of(st.none(), offsets),
+)
+def test_random_requests_never_yield_a_violating_plan(
+    pair, at, to, height, start
+) -> None:
+    """Random targets (inside, outside, below the table) and starts: check passes or it raises."""
+    planner, checker = _tools()
+    first, second = pair
+    req: dict = {"primary": first, "complementary": second, "at_m": at}
+    if second == "lift":
+        req["height_m"] = height
+    else:
+        req["to_m"] = to
+    if start is not None:
+        req["start_q"] = planner.model.home_q + np.asarray(start)
+    _outcome(planner, checker, req)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    joint=st.integers(0, 6),
+    side=st.sampled_from([-1.0, 1.0]),
+    inside=st.floats(-0.02, 0.05),
+)
+def test_starts_near_joint_limits(joint: int, side: float, inside: float) -> None:
+    """Starts at or just past a guarded joint limit: refused by name, or planned safely."""
+    planner, checker = _tools()
+    q = planner.model.home_q.copy()
+    guard = planner.cell.guard_band_rad
+    limit = planner.model.q_max[joint] if side > 0 else planner.model.q_min[joint]
+    q[joint] = limit - side * (guard + inside)
+    req = {"primary": "grasp", "at_m": (0.55, 0.0, 0.02), "start_q": q}
+    outcome = _outcome(planner, checker, req)
+    if inside < -1e-9:  # inside the guard band: always refused
+        assert outcome == "InvalidValueError"
+
+
+@settings(max_examples=30, deadline=None)
+@given(z=st.floats(-0.5, -1e-6), first=st.sampled_from([p[0] for p in PAIRS]))
+def test_targets_below_the_table_always_raise(z: float, first: str) -> None:
+    """A primary point below the table plane is bad input, never a plan."""
+    planner, _ = _tools()
+    with pytest.raises(InvalidValueError, match="table"):
+        planner.plan_primitive(first, (0.55, 0.0, z))
+
+
+def _random_request(rng: np.random.Generator, planner: Planner) -> dict:
+    lo, hi = (
+        np.array(planner.cell.workspace_min_m),
+        np.array(planner.cell.workspace_max_m),
+    )
+    first, second = PAIRS[rng.integers(4)]
+
+    def point(z_lo: float, z_hi: float) -> tuple:
+        u = rng.random()
+        if u < 0.8:
+            p = np.array([*rng.uniform(lo[:2], hi[:2]), rng.uniform(z_lo, z_hi)])
+        elif u < 0.9:
+            p = rng.uniform(lo - 0.3, hi + 0.3)
+        else:
+            p = np.array([*rng.uniform(lo[:2], hi[:2]), rng.uniform(-0.1, -1e-4)])
+        return tuple(float(v) for v in p)
+
+    req: dict = {"primary": first, "complementary": second, "at_m": point(0.0, 0.12)}
+    if second == "lift":
+        req["height_m"] = float(rng.uniform(-0.05, 0.45))
+    else:
+        req["to_m"] = point(0.2, 0.6) if second == "carry" else point(0.0, 0.12)
+    if rng.random() < 0.5:
+        req["start_q"] = planner.model.home_q + rng.uniform(-0.25, 0.25, 7)
+    return req
+
+
+@pytest.mark.slow
+def test_ten_thousand_random_plans_have_zero_violations() -> None:
+    """10,000 random requests: every returned plan passes a fresh check (some must be feasible)."""
+    planner, checker = _tools()
+    rng = np.random.default_rng(2026)
+    feasible = 0
+    for _ in range(10_000):
+        if _outcome(planner, checker, _random_request(rng, planner)) == "feasible":
+            feasible += 1
+    assert feasible > 1000
