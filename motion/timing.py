@@ -67,6 +67,42 @@ def _check_scale(name: str, value: float) -> float:
     return v
 
 
+def _densify(qs: NDArray, ss: NDArray) -> tuple[NDArray, NDArray]:
+    """Insert the midpoint of every interval (M < 4 waypoints -> 2M - 1 >= 3, twice if needed)."""
+    while qs.shape[0] < 4:
+        mid_q = 0.5 * (qs[1:] + qs[:-1])
+        mid_s = 0.5 * (ss[1:] + ss[:-1])
+        q2 = np.empty((2 * qs.shape[0] - 1, qs.shape[1]))
+        s2 = np.empty(2 * ss.size - 1)
+        q2[0::2], q2[1::2] = qs, mid_q
+        s2[0::2], s2[1::2] = ss, mid_s
+        qs, ss = q2, s2
+    return qs, ss
+
+
+def _evaluate(
+    traj: object, path: toppra.SplineInterpolator, t: NDArray
+) -> tuple[NDArray, NDArray, NDArray]:
+    """(q, qd, qdd) of a ParametrizeConstAccel trajectory at times ``t``, vectorised.
+
+    toppra's own evaluation loops over the samples in Python (~0.7 ms per call
+    and derivative order); the constant-acceleration parametrisation is simple
+    enough to evaluate here from its grid: s(t) = s_i + v_i dt + u_i dt^2 / 2.
+    """
+    ts, us = traj._ts, traj._us  # type: ignore[attr-defined]
+    vel, grid = traj._velocities, traj._ss  # type: ignore[attr-defined]
+    idx = np.clip(np.searchsorted(ts, t, side="right") - 1, 0, len(us) - 1)
+    dt = t - ts[idx]
+    u = us[idx]
+    sd = vel[idx] + dt * u
+    s = np.clip(grid[idx] + dt * vel[idx] + 0.5 * dt * dt * u, grid[0], grid[-1])
+    d1 = path(s, 1)
+    q = path(s)
+    qd = d1 * sd[:, None]
+    qdd = path(s, 2) * (sd * sd)[:, None] + d1 * u[:, None]
+    return q, qd, qdd
+
+
 @functools.lru_cache(maxsize=64)
 def _constraints(v_lim: tuple[float, ...], a_lim: tuple[float, ...]) -> tuple:
     # cached: toppra's constructors format their arrays eagerly (~1 ms a call)
@@ -142,11 +178,10 @@ def time_path(
         z = np.zeros((1, model.n_joints))
         return Trajectory(np.zeros(1), qs[:1].copy(), z, z.copy())
     ss = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(qs, axis=0), axis=1))])
-    if (
-        qs.shape[0] == 2
-    ):  # a straight joint move: add a midpoint so the spline is defined
-        qs = np.vstack([qs[0], 0.5 * (qs[0] + qs[1]), qs[1]])
-        ss = np.array([0.0, 0.5 * ss[1], ss[1]])
+    if qs.shape[0] < 4:
+        # densify short paths linearly: scipy's cubic spline solves 3 knots with a
+        # dense LAPACK call that costs milliseconds here
+        qs, ss = _densify(qs, ss)
     path = toppra.SplineInterpolator(ss, qs, bc_type="not-a-knot")
     v_cap = vs * model.v_max
     a_cap = acs * model.a_max
@@ -172,8 +207,7 @@ def time_path(
         t_all = np.empty(2 * t.size - 1)
         t_all[0::2] = t
         t_all[1::2] = 0.5 * (t[1:] + t[:-1])
-        qd_all = np.asarray(traj(t_all, 1))
-        qdd_all = np.asarray(traj(t_all, 2))
+        q_all, qd_all, qdd_all = _evaluate(traj, path, t_all)
         ratio = max(
             float((np.abs(qd_all) / v_cap).max()),
             float((np.abs(qdd_all) / a_cap).max()),
@@ -188,7 +222,7 @@ def time_path(
         raise TimingError(
             f"sampled limits exceeded by {ratio - 1.0:.2%} after retightening"
         )
-    q = np.asarray(traj(t))
+    q = q_all[0::2].copy()
     qd = qd_all[0::2].copy()
     qdd = qdd_all[0::2].copy()
     # the path is exact at its ends; pin them so endpoints match the waypoints bit for bit

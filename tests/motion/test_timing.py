@@ -121,3 +121,22 @@ def test_cell_scaling_used_by_default(robot: RobotModel) -> None:
     traj = time_path(qs, robot, slow_cell)
     _assert_within(robot, traj, 0.2, 0.2)
     assert traj.duration > time_path(qs, robot).duration
+
+
+def test_vectorised_evaluation_matches_toppra(robot: RobotModel) -> None:
+    """Our vectorised ConstAccel evaluation equals toppra's own (it reads toppra's grid)."""
+    import toppra
+
+    from motion.timing import _evaluate, _toppra
+
+    qs = _wavy_path(robot, 7, 12, 0.5)
+    ss = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(qs, axis=0), axis=1))])
+    path = toppra.SplineInterpolator(ss, qs)
+    traj = _toppra(
+        path, np.linspace(0.0, ss[-1], 30), 0.5 * robot.v_max, 0.5 * robot.a_max
+    )
+    t = np.linspace(0.0, traj.duration, 333)
+    q, qd, qdd = _evaluate(traj, path, t)
+    assert q == pytest.approx(traj(t), abs=1e-12)
+    assert qd == pytest.approx(traj(t, 1), abs=1e-12)
+    assert qdd == pytest.approx(traj(t, 2), abs=1e-12)
