@@ -111,6 +111,10 @@ def run(args: argparse.Namespace) -> int:
         f"opening area {obs.opening_area_px:.0f} px ({obs.extras['n_labels']} labels, {settings.opening_method})"
     )
     print(f"cube area    {obs.cube_area_px:.0f} px")
+    print(
+        f"rule         {obs.extras['rule']}"
+        + (" (Eq. 1)" if obs.extras["eq1"] else " (added rule)")
+    )
     print(f"reason       {obs.reason}")
     print(
         f"points       P_s {len(obs.primary_points)}, D_s {len(obs.complementary_points)} ({obs.extras['positions']})"
