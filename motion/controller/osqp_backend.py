@@ -87,6 +87,8 @@ class OsqpController(CartesianController):
         self._ax = np.ones(a_pattern.nnz)
         self._ax_jz_slots = np.flatnonzero(rows >= n)
         self._ax_jz_src = (rows[self._ax_jz_slots] - n, coo_r[self._ax_jz_slots])
+        # flat (row-major) index into the (S, 7) z-Jacobian of each updated A entry
+        self._ax_take = self._ax_jz_src[0] * n + self._ax_jz_src[1]
         self._l = np.zeros(n + n_s)
         self._u = np.full(n + n_s, osqp.constant("OSQP_INFTY"))
         self._diag_reg = settings.damping + settings.posture_weight
@@ -133,15 +135,19 @@ class OsqpController(CartesianController):
         lo, hi = self.step_bounds(q)
         rhs = self.damper_rhs(kin, contact)
         jz = kin.sphere_jz
-        ax = self._ax
-        ax[self._ax_jz_slots] = jz[self._ax_jz_src]
         lower, upper = self._l, self._u
         lower[:n] = lo
         upper[:n] = hi
         np.add(rhs, ROW_TIGHTENING_M, out=lower[n:])
         ext = self._ext
         ext.update_data_vec(q=c, l=lower, u=upper)
-        ext.update_data_mat(P_x=p_mat.take(self._p_take), P_i=None, A_x=ax, A_i=None)
+        # only the sphere entries of A change (the identity block stays)
+        ext.update_data_mat(
+            P_x=p_mat.take(self._p_take),
+            P_i=None,
+            A_x=jz.take(self._ax_take),
+            A_i=self._ax_jz_slots,
+        )
         ext.solve()
         info = ext.info
         status_val = info.status_val
