@@ -45,7 +45,7 @@ def _check_number(
     if not ok or not math.isfinite(float(value)) or not low <= float(value) <= high:
         kind = "an integer" if integer else "a number"
         raise ConfigError(
-            source, f"{value!r} is not {kind} in [{low}, {high}]", key=key
+            source, f"{value!r} is not {kind} in [{low:g}, {high:g}]", key=key
         )
 
 

@@ -1,180 +1,126 @@
-"""``bagbot demo``: train learners on the toy stand-in of the task and print what they learned.
+"""``bagbot demo``: the README's main job, a short run of the paper's experiments on the sim bag.
 
-This is a placeholder main job until the simulated bag world lands: it uses
-``bagbot.toy`` (hidden per-action success probabilities, Eq. 6-like rewards),
-not images, perception or motion, and says so in its output.
+Trains Pi-learning ("Ours") for 10, 30 and 50 steps per state and Q-learning
+for 50 on the simulated Bag 1 (rendered RGB-D frames, the perception
+pipeline, the motion planner and the dry-run arm, as in a real run), then
+evaluates each learner (10 attempts per step, from step 1, from step 2) and
+Ours(50) on Bags 1-3, prints Tables 2-5 with the paper's real-robot figures
+beside them, the estimated robot time, and writes the Fig. 6 learning curves
+(PNG) and a JSON summary. About one to three minutes on two cores; the full
+matrix is ``bagbot experiment paper``.
 """
 
 from __future__ import annotations
 
 import argparse
-import inspect
-import json
-from typing import Any
+from pathlib import Path
 
-import numpy as np
-
-from bagbot import registry
-from bagbot.toy import ToyResult, ToyTask, train_and_evaluate
+from bagbot import experiments, report
+from bagbot.cli.experiment_cmd import write_outputs
+from bagbot.cli.run_options import print_json
 from plugins.errors import InvalidValueError
-from plugins.registry import RegistryEntry
-from plugins.states import ACTIVE_STATES
-
-BANNER = (
-    "TOY STAND-IN for the four task steps: hidden per-action success "
-    "probabilities and Eq. 6-like rewards; no images, no robot, not the simulated bag."
-)
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     """Register ``bagbot demo``."""
     parser = subparsers.add_parser(
         "demo",
-        help="train learners on a toy stand-in of the task (seconds)",
-        description=f"{BANNER} Trains each learner N steps per state (as the paper "
-        "does), then reports the greedy policy's success rate per step.",
+        help="short training + evaluation on the sim bag; prints Tables 2-5, writes Fig. 6",
+        description=__doc__.splitlines()[0] if __doc__ else None,
     )
     parser.add_argument(
-        "--learner",
-        action="append",
-        metavar="NAME",
-        help="a registered learner (repeatable; default: all registered)",
+        "--budgets",
+        default="10,30,50",
+        help="Ours training steps per state (default 10,30,50)",
+    )
+    parser.add_argument("--seed", type=int, default=0, help="seed (default 0)")
+    parser.add_argument(
+        "--jobs", type=int, default=2, help="worker processes (default 2)"
     )
     parser.add_argument(
-        "--steps-per-state",
-        type=int,
-        default=100,
-        metavar="N",
-        help="training steps per state (the paper: 10, 30, 50, 100; default 100)",
+        "--planning", choices=("full", "skip"), default="full", help="sim planning mode"
     )
     parser.add_argument(
-        "--runs",
-        type=int,
-        default=5,
-        help="training runs averaged per learner (default 5)",
+        "--out", default="results/demo", help="output directory (default results/demo)"
     )
-    parser.add_argument("--seed", type=int, default=0, help="seed of the toy problem")
-    parser.add_argument("--json", action="store_true", help="print JSON")
+    parser.add_argument(
+        "--json", action="store_true", help="print machine-readable JSON only"
+    )
     parser.set_defaults(func=run)
 
 
-def _accepts(factory: Any, name: str) -> bool:
-    """Whether ``factory`` takes the keyword ``name`` (settings dataclass or signature)."""
-    settings_class = getattr(factory, "settings_class", None)
-    if settings_class is not None and hasattr(settings_class, "field_names"):
-        return name in settings_class.field_names()
-    try:
-        params = inspect.signature(factory).parameters
-    except (TypeError, ValueError):
-        return False
-    return name in params
-
-
-def _build(entry: RegistryEntry[Any], seed: int, steps_per_state: int) -> Any:
-    kwargs: dict[str, Any] = {"seed": seed}
-    if _accepts(entry.factory, "steps_per_state"):
-        kwargs["steps_per_state"] = steps_per_state  # the epsilon schedule's N
-    return entry.factory(**kwargs)
-
-
-def _average(results: list[ToyResult]) -> dict[str, Any]:
-    """Mean over runs of one learner's results, JSON-ready."""
-    labels = [s.label for s in ACTIVE_STATES]
-    return {
-        "learner": results[0].learner,
-        "mean_reward": dict(
-            zip(
-                labels,
-                [
-                    float(np.mean([r.mean_reward[s] for r in results]))
-                    for s in ACTIVE_STATES
-                ],
-                strict=True,
-            )
-        ),
-        "greedy_success": dict(
-            zip(
-                labels,
-                [
-                    float(np.mean([r.greedy_success[s] for r in results]))
-                    for s in ACTIVE_STATES
-                ],
-                strict=True,
-            )
-        ),
-        "chain_success": float(np.mean([r.chain_success for r in results])),
-    }
-
-
 def run(args: argparse.Namespace) -> int:
-    """Train, evaluate and print one row per learner."""
-    for name, value, low in (
-        ("steps-per-state", args.steps_per_state, 1),
-        ("runs", args.runs, 1),
-        ("seed", args.seed, 0),
-    ):
-        if value < low:
-            raise InvalidValueError(name, value, f"an integer >= {low}")
-    learners = registry.default_plugins().learners
-    names = args.learner or learners.names()
-    entries = [learners.entry(n) for n in names]  # unknown names fail before training
-    rows = []
-    for entry in entries:
-        results = [
-            train_and_evaluate(
-                entry.name,
-                _build(entry, args.seed + k, args.steps_per_state),
-                ToyTask(args.seed, run=k),
-                args.steps_per_state,
-            )
-            for k in range(args.runs)
-        ]
-        rows.append(_average(results))
-    task = ToyTask(args.seed)
-    best = {s.label: float(task.success_probability[s].max()) for s in ACTIVE_STATES}
-    uniform = {
-        s.label: float(task.success_probability[s].mean()) for s in ACTIVE_STATES
-    }
-    summary = {
-        "toy_stand_in": True,
-        "note": BANNER,
-        "steps_per_state": args.steps_per_state,
-        "runs": args.runs,
-        "seed": args.seed,
-        "learners": rows,
-        "best_possible_success": best,
-        "random_policy_success": uniform,
-    }
+    """Run the short matrix and print the tables."""
+    try:
+        budgets = tuple(int(v) for v in args.budgets.split(",") if v.strip())
+    except ValueError:
+        raise InvalidValueError(
+            "--budgets", args.budgets, "comma-separated integers"
+        ) from None
+    if not budgets or min(budgets) < 1:
+        raise InvalidValueError("--budgets", args.budgets, "integers >= 1")
+    rows = [experiments.Row("pi-learning", b) for b in sorted(budgets, reverse=True)]
+    rows.append(experiments.Row("q-learning", max(budgets)))
+    # The shared matrix runner reads these like `experiment`'s flags.
+    matrix_args = argparse.Namespace(
+        config=None,
+        world=None,
+        bag="bag1",
+        seed=None,
+        planning=args.planning,
+        observer="perception",
+        attempts=None,
+        seeds=1,
+        jobs=args.jobs,
+        json=args.json,
+    )
+    if args.seed < 0:
+        raise InvalidValueError("--seed", args.seed, "an integer >= 0")
+    summary = _run_seeded(matrix_args, rows, args.seed)
+    files = write_outputs(summary, Path(args.out))
     if args.json:
-        print(json.dumps(summary, indent=2))
+        print_json(
+            {
+                "files": files,
+                "settings": summary["settings"],
+                "bags": summary["bags"],
+                "rows": {
+                    k: {kk: vv for kk, vv in v.items() if kk != "curves"}
+                    for k, v in summary["rows"].items()
+                },
+            }
+        )
         return 0
-    _print_table(summary)
+    s = summary["settings"]
+    print(
+        "bagbot demo: Pi-learning (Ours) and Q-learning on the simulated Bag 1 - rendered RGB-D, "
+        f"perception, motion planning and a dry-run arm (planning={s['planning']}), seed {args.seed}, "
+        f"{s['attempts']} attempts per evaluation, {s['wall_s']:.0f} s.\n"
+        "Sim figures first, the paper's real-robot figures in brackets.\n"
+    )
+    print(report.all_tables(summary))
+    print(f"\nwrote {files['summary']} and {files['figure']}")
+    print(
+        "the full matrix over several seeds: bagbot experiment paper --seeds 5 --jobs 2"
+    )
     return 0
 
 
-def _print_table(summary: dict[str, Any]) -> None:
-    labels = [s.label for s in ACTIVE_STATES]
-    print(f"bagbot demo: {summary['note']}")
-    print(
-        f"{summary['steps_per_state']} training steps per state, mean of "
-        f"{summary['runs']} runs, seed {summary['seed']}."
-    )
-    print()
-    width = max([len(r["learner"]) for r in summary["learners"]] + [16])
-    head_r = " ".join(f"{s:>5}" for s in labels)
-    head_g = " ".join(f"{s:>5}" for s in labels)
-    print(f"{'':<{width}}  {'reward per step':<23}  {'greedy success per step':<23}")
-    print(f"{'learner':<{width}}  {head_r}  {head_g}  {'all 4':>5}")
-    for row in summary["learners"]:
-        rewards = " ".join(f"{row['mean_reward'][s]:5.2f}" for s in labels)
-        success = " ".join(f"{row['greedy_success'][s]:5.0%}" for s in labels)
-        print(
-            f"{row['learner']:<{width}}  {rewards}  {success}  {row['chain_success']:5.0%}"
+def _run_seeded(
+    matrix_args: argparse.Namespace, rows: list[experiments.Row], seed: int
+) -> dict:
+    """Run the rows with one seed (``seed``)."""
+    from bagbot.cli.run_options import config_from_args, interactive, progress_bar
+
+    config = config_from_args(matrix_args)
+    with progress_bar(interactive(matrix_args), len(rows), "demo") as update:
+        return experiments.run_paper(
+            config,
+            [seed],
+            rows,
+            ("bag1", "bag2", "bag3"),
+            matrix_args.jobs,
+            lambda run, k, n: update(
+                advance=1, info=f"{run['learner']}({run['steps_per_state']}) done"
+            ),
         )
-    for title, values in (
-        ("best possible", summary["best_possible_success"]),
-        ("random policy", summary["random_policy_success"]),
-    ):
-        success = " ".join(f"{values[s]:5.0%}" for s in labels)
-        chain = float(np.prod([values[s] for s in labels]))
-        print(f"{title:<{width}}  {'':23}  {success}  {chain:5.0%}")

@@ -51,15 +51,15 @@ class BagDynamics:
     folded_fraction: tuple[float, float] = (0.48, 0.6)
     unfolded_fraction: tuple[float, float] = (0.86, 1.0)
     # unfold (s0)
-    unfold_p_max: float = 0.8
+    unfold_p_max: float = 0.9
     unfold_center: tuple[float, float] = (0.5, -0.5)
     unfold_sigma: float = 0.55
     lift_height_opt_m: float = 0.30
     lift_height_sigma_m: float = 0.1
     # one-layer grasp (s1)
-    layer_p_max: float = 0.97
+    layer_p_max: float = 0.99
     layer_center_u: float = 0.25
-    layer_sigma_u: float = 0.5
+    layer_sigma_u: float = 0.6
     tip_offset_opt_m: float = 0.0
     tip_sigma_m: float = 0.0025
     surface_sigma_m: float = 0.0008
@@ -69,13 +69,13 @@ class BagDynamics:
     opening_fraction_noise: tuple[float, float] = (0.8, 1.0)
     # placing (s2)
     place_bias_m: tuple[float, float] = (0.0, 0.0)
-    place_sigma_m: float = 0.012
-    place_margin_m: float = 0.01
+    place_sigma_m: float = 0.014
+    place_margin_m: float = 0.0
     pick_radius_m: float = 0.03
     # carry (s3)
-    carry_p_max: float = 0.97
+    carry_p_max: float = 0.99
     carry_center: tuple[float, float] = (0.0, 0.6)
-    carry_sigma: float = 0.5
+    carry_sigma: float = 0.65
     # every outcome is noisy: relative noise of areas
     area_noise: float = 0.03
 
@@ -101,7 +101,7 @@ BAG2 = dataclasses.replace(
     opening_length_m=0.23,
     thickness_m=0.010,
     tip_sigma_m=0.0018,
-    place_sigma_m=0.014,
+    place_sigma_m=0.016,
 )
 # Bag 3: cotton like Bag 1, a different size (narrower, longer opening).
 BAG3 = dataclasses.replace(BAG1, name="bag3", width_m=0.33, opening_length_m=0.30)

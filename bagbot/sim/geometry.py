@@ -3,9 +3,9 @@
 The bag frame has its origin at the centre of the bag's current outline, the
 ``u`` axis along the opening edge and the ``v`` axis from the bottom seam
 toward the opening (the opening edge is at ``v = +length/2``). A base-frame
-point is ``centre + R(yaw) @ M @ (u, v)`` with ``M = [[0, -1], [1, 0]]``: at
-yaw 0 the ``u`` axis is the base ``+y`` axis and the opening faces the robot
-(``-x``). Response surfaces are written in *normalised* bag coordinates,
+point is ``centre + R(yaw) @ (u, v)``: at yaw 0 the ``u`` axis is the base
+``+x`` axis and the opening faces ``+y`` (sideways, where the iiwa reaches
+across the whole width; straight out from the base it reaches less far). Response surfaces are written in *normalised* bag coordinates,
 ``u_n = u / (width / 2)``, ``v_n = v / (length / 2)`` of the current outline, so
 they do not depend on where the bag lies or how it is turned.
 """
@@ -16,8 +16,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-
-_M = np.array([[0.0, -1.0], [1.0, 0.0]])
 
 
 @dataclass(frozen=True)
@@ -31,7 +29,7 @@ class BagPose:
     def rotation(self) -> np.ndarray:
         """(2, 2) matrix from bag-frame (u, v) to base-frame (x, y) directions."""
         c, s = math.cos(self.yaw_rad), math.sin(self.yaw_rad)
-        return np.array([[c, -s], [s, c]]) @ _M
+        return np.array([[c, -s], [s, c]])
 
     def to_base(self, uv_m: np.ndarray) -> np.ndarray:
         """(N, 2) bag-frame points to (N, 2) base-frame (x, y), metres."""

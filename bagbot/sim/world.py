@@ -127,6 +127,9 @@ class SimWorld:
         if seed is not None:
             self.rng = _generators(int(seed))
         self.bag.reset(self.rng["pose"], start_step)
+        if self.driver is not None and hasattr(self.driver, "set_joint_state"):
+            # The set-up starts with the arm in its waiting (home) pose.
+            self.driver.set_joint_state(self.driver.model.home_q)
         self.last_outcome = None
 
     def scene(self) -> Scene:

@@ -1,0 +1,80 @@
+"""``bagbot evaluate RUN_DIR``: greedy evaluation of a trained learner (Tables 4-5).
+
+K attempts per step, and K from step 1 and from step 2, on the run's world
+(or another bag with ``--bag``).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from bagbot import runner
+from bagbot.cli.run_options import (
+    add_run_options,
+    interactive,
+    print_json,
+    progress_bar,
+)
+from bagbot.registry import default_plugins
+from learners.persistence import load_learner
+from plugins.errors import StateFileError
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    """Register ``bagbot evaluate``."""
+    parser = subparsers.add_parser(
+        "evaluate", help="evaluate a trained learner (success per step)"
+    )
+    parser.add_argument(
+        "run_dir", metavar="RUN_DIR", help="a finished run directory (bagbot train)"
+    )
+    add_run_options(parser, training=False)
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Load the run's config and learner, evaluate, print."""
+    run_dir = Path(args.run_dir)
+    config = runner.load_run_config(run_dir)
+    learner_path = run_dir / runner.LEARNER_NAME
+    if not learner_path.exists():
+        raise StateFileError(
+            str(learner_path),
+            "missing: the run has not finished (bagbot train --resume it)",
+        )
+    changes = {
+        "sim": {"bag": args.bag, "planning": args.planning, "observer": args.observer},
+        "eval": {"attempts": args.attempts},
+        "train": {"seed": args.seed},
+    }
+    if args.world:
+        changes["world"] = args.world
+    config = config.replace(**changes)
+    if args.config:
+        raise StateFileError(
+            args.config,
+            "evaluate uses the run directory's config; change it with flags",
+        )
+    learner = load_learner(learner_path, default_plugins().learners)
+    total = config.eval.attempts * 6
+    with progress_bar(interactive(args), total, "evaluating") as update:
+        result = runner.evaluate(
+            config,
+            learner,
+            on_attempt=lambda a: update(
+                advance=1,
+                info=f"{a['kind']} {a['step']}: {'ok' if a['success'] else 'fail'}",
+            ),
+        )
+    data = {"run_dir": str(run_dir), "bag": config.sim.bag, **result.to_dict()}
+    if args.json:
+        print_json(data)
+        return 0
+    k = result.attempts
+    print(
+        f"evaluation of {run_dir} on {config.world} ({config.sim.bag}), {k} attempts each"
+    )
+    print("  ".join(f"step {s}: {v}/{k}" for s, v in result.per_step.items()))
+    print("  ".join(f"from step {s}: {v}/{k}" for s, v in result.from_step.items()))
+    return 0

@@ -1,0 +1,136 @@
+"""``bagbot experiment paper``: the paper's experiment matrix on the sim world.
+
+Trains Ours(N) (Pi-learning), Q-learning at the same budgets and the three
+bandits over several seeds, evaluates them, prints Tables 2-5 with the
+paper's real-robot figures beside, draws Fig. 6 and writes a JSON summary::
+
+    bagbot experiment paper --seeds 5 --jobs 2 --out results/paper
+    bagbot experiment paper --seeds 1 --budgets 10,30 --learners pi-learning   # quick
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+from bagbot import experiments, report
+from bagbot.cli.run_options import (
+    add_run_options,
+    config_from_args,
+    interactive,
+    print_json,
+    progress_bar,
+)
+from plugins.errors import InvalidValueError
+
+
+def _int_list(text: str) -> tuple[int, ...]:
+    try:
+        values = tuple(int(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        raise InvalidValueError(
+            "list", text, "comma-separated integers, e.g. 10,30,50,100"
+        ) from None
+    if not values or min(values) < 1:
+        raise InvalidValueError("list", text, "integers >= 1")
+    return values
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    """Register ``bagbot experiment``."""
+    parser = subparsers.add_parser(
+        "experiment", help="run the paper's experiments on the sim world"
+    )
+    parser.add_argument(
+        "name", choices=("paper",), help="which experiment (paper: Tables 2-5, Fig. 6)"
+    )
+    add_run_options(parser, training=False)
+    parser.add_argument(
+        "--seeds", type=int, default=3, help="number of seeds (0..N-1; default 3)"
+    )
+    parser.add_argument(
+        "--budgets",
+        default="100,50,30,10",
+        help="training steps per state (default 100,50,30,10)",
+    )
+    parser.add_argument(
+        "--learners",
+        default="pi-learning,q-learning,eps-greedy,ucb1,thompson",
+        help="comma-separated learner names (bandits run at the largest budget)",
+    )
+    parser.add_argument(
+        "--bags", default="bag1,bag2,bag3", help="bags of Table 5 ('' to skip)"
+    )
+    parser.add_argument(
+        "--jobs", type=int, default=1, help="worker processes (default 1)"
+    )
+    parser.add_argument(
+        "--out",
+        default="results/paper",
+        help="output directory (summary.json, fig6.png)",
+    )
+    parser.set_defaults(func=run)
+
+
+def run_matrix(
+    args: argparse.Namespace, rows: list[experiments.Row], bags: tuple[str, ...]
+) -> dict[str, Any]:
+    """Run the rows with a progress bar on a TTY."""
+    if args.seeds < 1:
+        raise InvalidValueError("--seeds", args.seeds, "an integer >= 1")
+    if args.jobs < 1:
+        raise InvalidValueError("--jobs", args.jobs, "an integer >= 1")
+    config = config_from_args(args)
+    total = len(rows) * args.seeds
+    with progress_bar(interactive(args), total, "experiment") as update:
+
+        def done(run: dict[str, Any], k: int, n: int) -> None:
+            ev = run["eval"]
+            info = f"{run['learner']}({run['steps_per_state']}) seed {run['seed']}: from step 1 {ev['from_step']['1']}/{ev['attempts']}"
+            update(advance=1, info=info)
+
+        return experiments.run_paper(
+            config, range(args.seeds), rows, bags, args.jobs, done
+        )
+
+
+def write_outputs(summary: dict[str, Any], out: Path) -> dict[str, str]:
+    """summary.json and the Fig. 6 PNG in ``out``."""
+    out.mkdir(parents=True, exist_ok=True)
+    json_path = out / "summary.json"
+    json_path.write_text(json.dumps(summary, indent=2), encoding="utf-8")
+    png = report.plot_curves(summary, out / "fig6_learning_curves.png")
+    return {"summary": str(json_path), "figure": str(png)}
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the paper's matrix and report."""
+    budgets = _int_list(args.budgets)
+    learners = tuple(v.strip() for v in args.learners.split(",") if v.strip())
+    bags = tuple(v.strip() for v in args.bags.split(",") if v.strip())
+    rows = experiments.paper_rows(budgets, learners)
+    summary = run_matrix(args, rows, bags)
+    files = write_outputs(summary, Path(args.out))
+    if args.json:
+        print_json(
+            {
+                "files": files,
+                "rows": {
+                    k: {kk: vv for kk, vv in v.items() if kk != "curves"}
+                    for k, v in summary["rows"].items()
+                },
+                "bags": summary["bags"],
+                "settings": summary["settings"],
+            }
+        )
+        return 0
+    s = summary["settings"]
+    print(
+        f"bagbot experiment paper on the sim world: {len(s['seeds'])} seed(s), {s['attempts']} attempts, "
+        f"planning={s['planning']}, observer={s['observer']} ({s['wall_s']:.0f} s)\n"
+    )
+    print(report.all_tables(summary))
+    print(f"\nwrote {files['summary']} and {files['figure']}")
+    return 0

@@ -1,0 +1,121 @@
+"""Flags shared by ``train``, ``evaluate``, ``demo`` and ``experiment``; the resolved RunConfig.
+
+Precedence: defaults < ``--config FILE.toml`` < flags.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
+from typing import Any
+
+from bagbot.config import RunConfig
+
+
+def add_run_options(parser: argparse.ArgumentParser, training: bool = True) -> None:
+    """Add the config file and the flags that set its common fields."""
+    parser.add_argument(
+        "--config", metavar="FILE.toml", help="run configuration (TOML)"
+    )
+    parser.add_argument("--world", help="world name (default: sim)")
+    parser.add_argument("--bag", help="bag profile of the sim world: bag1, bag2, bag3")
+    parser.add_argument("--seed", type=int, help="seed of the run")
+    parser.add_argument(
+        "--planning",
+        choices=("full", "skip"),
+        help="sim: plan + dry-run every action (full) or execute the primitives' targets (skip)",
+    )
+    parser.add_argument(
+        "--observer",
+        choices=("perception", "oracle"),
+        help="sim: render + perceive (perception) or read the ground truth (oracle)",
+    )
+    parser.add_argument("--attempts", type=int, help="evaluation attempts per step (K)")
+    if training:
+        parser.add_argument("--learner", help="learner name (bagbot learners list)")
+        parser.add_argument(
+            "--steps-per-state", type=int, help="training steps per state (N)"
+        )
+        parser.add_argument(
+            "--schedule", choices=("per-state", "episodes"), help="training schedule"
+        )
+        parser.add_argument(
+            "--episodes", type=int, help="episodes (schedule = episodes)"
+        )
+    parser.add_argument(
+        "--json", action="store_true", help="print machine-readable JSON only"
+    )
+
+
+def config_from_args(args: argparse.Namespace) -> RunConfig:
+    """Defaults, then the TOML file, then the flags; validated."""
+    config = (
+        RunConfig.load(args.config) if getattr(args, "config", None) else RunConfig()
+    )
+    sim = {"bag": args.bag, "planning": args.planning, "observer": args.observer}
+    train = {
+        "seed": args.seed,
+        "learner": getattr(args, "learner", None),
+        "steps_per_state": getattr(args, "steps_per_state", None),
+        "schedule": getattr(args, "schedule", None),
+        "episodes": getattr(args, "episodes", None),
+    }
+    changes: dict[str, Any] = {
+        "sim": sim,
+        "train": train,
+        "eval": {"attempts": args.attempts},
+    }
+    if args.world:
+        changes["world"] = args.world
+    return config.replace(**changes)
+
+
+def print_json(data: Any) -> None:
+    """One JSON document on stdout."""
+    print(json.dumps(data, indent=2, sort_keys=True))
+
+
+def interactive(args: argparse.Namespace) -> bool:
+    """True when progress bars may be drawn (a TTY, not --json)."""
+    return sys.stdout.isatty() and not getattr(args, "json", False)
+
+
+@contextmanager
+def progress_bar(enabled: bool, total: int, description: str) -> Iterator[Any]:
+    """A rich progress bar (state, reward, ETA) or a no-op; yields ``update(**fields)``."""
+    if not enabled:
+        yield lambda **_: None
+        return
+    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
+    columns = (
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total}"),
+        TextColumn("{task.fields[info]}"),
+        TimeRemainingColumn(),
+    )
+    with Progress(*columns, transient=False) as progress:
+        task = progress.add_task(description, total=total, info="")
+
+        def update(
+            advance: int = 0, info: str = "", description: str | None = None
+        ) -> None:
+            kwargs: dict[str, Any] = {"advance": advance, "info": info}
+            if description is not None:
+                kwargs["description"] = description
+            progress.update(task, **kwargs)
+
+        yield update
+
+
+def robot_time_text(robot_time_s: float, steps: int) -> str:
+    """Estimated robot time beside the paper's 173 min for 400 steps."""
+    per_step = robot_time_s / steps if steps else 0.0
+    return (
+        f"estimated robot time: {robot_time_s / 60.0:.1f} min for {steps} steps "
+        f"({per_step:.1f} s/step); paper: 173 min for 400 steps (about 26 s/step)"
+    )

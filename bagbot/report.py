@@ -1,0 +1,228 @@
+"""Tables 2-5 in the paper's layout (sim beside paper) and the Fig. 6 learning curves.
+
+Every cell shows the sim figure (mean over seeds) and, in brackets, the
+paper's real-robot figure. Success counts are out of 10 attempts (the sim's
+mean is rescaled to 10 when another K was used).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from bagbot.experiments import (
+    PAPER_MINUTES_400,
+    PAPER_TABLE2,
+    PAPER_TABLE3,
+    PAPER_TABLE4,
+    PAPER_TABLE5,
+)
+
+STEP_TITLES = (
+    "(a) step 1: unfold",
+    "(b) step 2: open",
+    "(c) step 3: place",
+    "(d) step 4: carry",
+)
+BAG_LABELS = {"bag1": "Bag 1", "bag2": "Bag 2", "bag3": "Bag 3"}
+
+
+def _table(title: str, header: list[str], rows: list[list[str]]) -> str:
+    widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(header)]
+    line = "  ".join("-" * w for w in widths)
+    out = [
+        title,
+        line,
+        "  ".join(h.ljust(w) for h, w in zip(header, widths, strict=True)),
+        line,
+    ]
+    out += ["  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)) for r in rows]
+    out.append(line)
+    return "\n".join(out)
+
+
+def _paper_key(label: str) -> str:
+    return label if label.startswith("Ours") else ""
+
+
+def table2(summary: dict[str, Any]) -> str:
+    """Table 2: total reward, training (robot) time, total training steps."""
+    rows = []
+    for label, r in summary["rows"].items():
+        paper = PAPER_TABLE2.get(_paper_key(label))
+        rows.append(
+            [
+                label,
+                f"{r['total_reward']:.3f}" + (f" ({paper[0]})" if paper else ""),
+                f"{r['robot_minutes']:.0f} min"
+                + (f" ({paper[1]} min)" if paper else ""),
+                f"{r['training_steps']:.0f}" + (f" ({paper[2]})" if paper else ""),
+            ]
+        )
+    for name in ("DQN", "A2C"):
+        p = PAPER_TABLE2[name]
+        rows.append([name, f"- ({p[0]})", f"- ({p[1]} min)", f"- ({p[2]})"])
+    return _table(
+        "Table 2. Total reward after training (sim, paper in brackets); time = estimated robot time",
+        ["Approach", "Total reward", "Training time", "Total training steps"],
+        rows,
+    )
+
+
+def table3(summary: dict[str, Any]) -> str:
+    """Table 3: reward per step (mean training reward of that state)."""
+    rows = []
+    for label, r in summary["rows"].items():
+        paper = PAPER_TABLE3.get(_paper_key(label))
+        cells = [
+            f"{v:.3f}" + (f" ({paper[k]})" if paper else "")
+            for k, v in enumerate(r["reward_per_step"])
+        ]
+        rows.append([label, *cells])
+    for name in ("DQN", "A2C"):
+        rows.append([name, *(f"- ({v})" for v in PAPER_TABLE3[name])])
+    return _table(
+        "Table 3. Reward per step during training (sim, paper in brackets)",
+        [
+            "Approach",
+            "Reward step 1",
+            "Reward step 2",
+            "Reward step 3",
+            "Reward step 4",
+        ],
+        rows,
+    )
+
+
+def _successes(values: list[float], attempts: int) -> list[str]:
+    return [f"{10.0 * v / attempts:.1f}" for v in values]
+
+
+def table4(summary: dict[str, Any]) -> str:
+    """Table 4: success per step and from steps 1 and 2, Bag 1 (out of 10)."""
+    k = summary["settings"]["attempts"]
+    rows = []
+    for label, r in summary["rows"].items():
+        sim = _successes(r["success_per_step"] + r["success_from_step"], k)
+        paper = PAPER_TABLE4.get(_paper_key(label))
+        rows.append(
+            [
+                label,
+                *(s + (f" ({paper[i]})" if paper else "") for i, s in enumerate(sim)),
+            ]
+        )
+    for name in ("DQN", "A2C"):
+        rows.append([name, *(f"- ({v})" for v in PAPER_TABLE4[name])])
+    return _table(
+        'Table 4. Success /10 after training, "bag 1" (sim mean over seeds, paper in brackets)',
+        [
+            "Experiment",
+            "Step 1",
+            "Step 2",
+            "Step 3",
+            "Step 4",
+            "From step 1",
+            "From step 2",
+        ],
+        rows,
+    )
+
+
+def table5(summary: dict[str, Any]) -> str:
+    """Table 5: the largest-budget Ours learner on Bags 1-3 (out of 10)."""
+    k = summary["settings"]["attempts"]
+    rows = []
+    for bag, r in summary["bags"].items():
+        label = BAG_LABELS.get(bag, bag)
+        sim = _successes(r["success_per_step"] + r["success_from_step"], k)
+        paper = PAPER_TABLE5.get(label)
+        rows.append(
+            [
+                label,
+                *(s + (f" ({paper[i]})" if paper else "") for i, s in enumerate(sim)),
+            ]
+        )
+    return _table(
+        "Table 5. Success /10 of the trained Ours learner on three bags (sim, paper in brackets)",
+        [
+            "Experiment",
+            "Step 1",
+            "Step 2",
+            "Step 3",
+            "Step 4",
+            "From step 1",
+            "From step 2",
+        ],
+        rows,
+    )
+
+
+def robot_time_line(summary: dict[str, Any]) -> str:
+    """The estimated robot time of the largest Ours budget beside the paper's 173 min."""
+    ours = [
+        (r["steps_per_state"], r)
+        for r in summary["rows"].values()
+        if r["learner"] == "pi-learning"
+    ]
+    if not ours:
+        return ""
+    steps, r = max(ours, key=lambda x: x[0])
+    per_step = 60.0 * r["robot_minutes"] / max(r["training_steps"], 1)
+    return (
+        f"Estimated robot time, Ours ({steps}): {r['robot_minutes']:.0f} min for {r['training_steps']:.0f} steps "
+        f"({per_step:.1f} s/step); paper: {PAPER_MINUTES_400} min for 400 steps (about 26 s/step)"
+    )
+
+
+def all_tables(summary: dict[str, Any]) -> str:
+    """Tables 2-5 and the robot-time line."""
+    parts = [table2(summary), table3(summary), table4(summary)]
+    if summary.get("bags"):
+        parts.append(table5(summary))
+    line = robot_time_line(summary)
+    if line:
+        parts.append(line)
+    return "\n\n".join(parts)
+
+
+def plot_curves(summary: dict[str, Any], path: str | Path, window: int = 5) -> Path:
+    """Fig. 6 layout: 2 x 2 learning curves (reward per training step, moving mean)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    fig, axes = plt.subplots(2, 2, figsize=(11, 7.5))
+    for k, (ax, state) in enumerate(
+        zip(axes.flat, ("s0", "s1", "s2", "s3"), strict=True)
+    ):
+        for label, r in summary["rows"].items():
+            curve = np.asarray(r["curves"].get(state, []), float)
+            if not len(curve):
+                continue
+            w = max(1, min(window, len(curve)))
+            smooth = np.convolve(curve, np.ones(w) / w, mode="valid")
+            style = "-" if r["learner"] == "pi-learning" else "--"
+            ax.plot(
+                np.arange(w, len(curve) + 1), smooth, style, label=label, linewidth=1.4
+            )
+        ax.set_title(STEP_TITLES[k])
+        ax.set_xlabel("training step in this state")
+        ax.set_ylabel("reward (moving mean)")
+        ax.grid(alpha=0.3)
+    handles, labels = axes.flat[0].get_legend_handles_labels()
+    fig.legend(
+        handles,
+        labels,
+        loc="lower center",
+        ncol=min(6, max(1, len(labels))),
+        fontsize=8,
+    )
+    fig.suptitle("Learning curves on the sim bag (mean over seeds)")
+    fig.tight_layout(rect=(0, 0.07, 1, 0.96))
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
