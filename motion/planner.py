@@ -12,6 +12,7 @@ runs the independent plan check (``motion.check``). It returns a Plan with
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 from collections.abc import Sequence
@@ -47,13 +48,22 @@ log = logging.getLogger(__name__)
 
 #: Joint step of the joint-space return path, rad (dense enough for the spline).
 RETURN_STEP_RAD = 0.05
+#: Clearance the servo keeps above every margin, m (the check allows 0).
+PLAN_CLEARANCE_BUFFER_M = 0.002
+#: Extra guard band of the servo beyond the cell's, rad (room for spline overshoot).
+PLAN_EXTRA_GUARD_RAD = 0.01
 #: Re-timing: rounds, and the fraction of each limit the sampled peaks must stay under.
 RETIME_ROUNDS = 4
-RETIME_TARGET = 0.99
+RETIME_TARGET = 1.0
 
 
-def table_frame(model: RobotModel, cell: Cell) -> TableFrame:
+def table_frame(
+    model: RobotModel, cell: Cell, extra_margin_m: float = 0.0
+) -> TableFrame:
     """The table frame with the gripper's geometry measured on the model.
+
+    ``extra_margin_m`` is added to both margins: the controller keeps its
+    clearance buffer above them, so targets must keep it too.
 
     Spheres rigidly attached to the TCP (same parent joint) are expressed in
     the TCP frame; with the tool pointing down (TCP z = -base z), a point at
@@ -71,8 +81,8 @@ def table_frame(model: RobotModel, cell: Cell) -> TableFrame:
     fingers = model.sphere_is_finger
     return TableFrame(
         table_z_m=cell.table_z_m,
-        table_margin_m=cell.table_margin_m,
-        contact_margin_m=cell.contact_margin_m,
+        table_margin_m=cell.table_margin_m + extra_margin_m,
+        contact_margin_m=cell.contact_margin_m + extra_margin_m,
         fingertip_drop_m=float(drop[fingers].max()) if fingers.any() else 0.0,
         free_drop_m=float(drop[rigid].max()),
     )
@@ -122,14 +132,25 @@ class Planner:
             "speed_scale", cell.speed_scale if speed_scale is None else speed_scale
         )
         self.backend = backend
+        # The servo runs with a wider guard band and clearance buffer than the
+        # check demands: the timing spline through the servo's waypoints may
+        # bulge a little past them, and the check must still pass.
+        ctrl_settings = controller_settings or servo_settings(
+            clearance_buffer_m=PLAN_CLEARANCE_BUFFER_M
+        )
         self.controller = make_controller(
-            backend, self.model, cell, controller_settings or servo_settings()
+            backend,
+            self.model,
+            cell.with_overrides(
+                guard_band_rad=cell.guard_band_rad + PLAN_EXTRA_GUARD_RAD
+            ),
+            ctrl_settings,
         )
         self.path_settings = path_settings or PathSettings()
         self.start_q = self._check_q(
             "start_q", self.model.home_q if start_q is None else start_q
         )
-        self.frame = table_frame(self.model, cell)
+        self.frame = table_frame(self.model, cell, ctrl_settings.clearance_buffer_m)
         self.checker: PlanChecker = checker_for(None, cell)
 
     # -- input -----------------------------------------------------------------
@@ -358,7 +379,9 @@ class Planner:
                         f"workspace: the {key} target leaves the box "
                         f"{list(self.cell.workspace_min_m)} .. {list(self.cell.workspace_max_m)} m",
                     )
-                q_path, tcp = self._servo(q, move.target_m, move.contact)
+                q_path, tcp = self._servo(
+                    q, move.target_m, move.contact, first=not segments
+                )
                 segments.append(
                     self._segment(
                         seq.primitive,
@@ -404,16 +427,20 @@ class Planner:
         )
 
     def _servo(
-        self, q: NDArray, target: Vec3, contact: bool
+        self, q: NDArray, target: Vec3, contact: bool, first: bool = False
     ) -> tuple[NDArray, NDArray]:
-        """Joint path (M, 7) and TCP path (M, 3) of a straight line to ``target``."""
+        """Joint path (M, 7) and TCP path (M, 3) of a straight line to ``target``.
+
+        The first move of a plan turns the tool from the start pose to "down" and
+        may leave the straight line by ``start_deviation_m``.
+        """
+        ps = self.path_settings
+        if first and self.settings.start_deviation_m > ps.max_deviation_m:
+            ps = dataclasses.replace(
+                ps, max_deviation_m=self.settings.start_deviation_m
+            )
         path = servo_line(
-            self.controller,
-            q,
-            None,
-            np.asarray(target, dtype=float),
-            contact,
-            self.path_settings,
+            self.controller, q, None, np.asarray(target, dtype=float), contact, ps
         )
         return path.q_rad, path.tcp_m
 

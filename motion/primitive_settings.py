@@ -57,6 +57,9 @@ class PrimitiveSettings:
             rejected as bad input.
         free_slack_m: Extra clearance above the free-motion floor (spheres
             above the table plus the table margin) for non-contact targets.
+        start_deviation_m: How far the first move of a plan (from the start
+            configuration, where the tool turns to point down) may leave the
+            straight line; the other moves keep the servo's default (2 cm).
         contact_speed_factor: Speed scaling factor of the contact segments
             (descend, rise), relative to the plan's speed scaling.
         return_to_start: End each plan with a joint-space move back to the
@@ -80,6 +83,7 @@ class PrimitiveSettings:
     retreat_height_m: float = 0.10
     min_lift_height_m: float = 0.05
     free_slack_m: float = 0.005
+    start_deviation_m: float = 0.10
     contact_speed_factor: float = 0.5
     return_to_start: bool = True
     carry_returns: bool = False
