@@ -283,7 +283,7 @@ class Perceiver:
             return empty, empty, None, ("", "")
         contour = seg.bag_contour_px
         if contour is None:  # labels-without-bag: the labels stand in for the bag
-            contour = labels if len(labels) >= 3 else None
+            contour = polygon if len(polygon) >= 3 else None
         if state == TaskState.FOLDED:
             if contour is None:
                 centre = labels.mean(axis=0)

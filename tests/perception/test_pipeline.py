@@ -5,6 +5,8 @@ from dataclasses import replace
 import cv2
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from perception import synthetic
 from perception.errors import DepthHoleError, FrameSizeMismatchError, NoBagInViewError
@@ -190,6 +192,10 @@ def test_uncovered_labels_without_bag(n_labels):
     obs = perceive(Scene(label_points_m=labels, label_radius_m=0.008))
     assert (obs.state, obs.extras["rule"]) == (S.FOLDED, "labels-without-bag")
     assert len(obs.primary_points) == 9 and len(obs.complementary_points) == 9
+    if n_labels >= 3:  # the grid lies within the labels' polygon
+        lo, hi = labels.min(axis=0) - 0.005, labels.max(axis=0) + 0.005
+        for p in obs.primary_points:
+            assert np.all(lo <= p.position_m[:2]) and np.all(p.position_m[:2] <= hi)
 
 
 def test_occluded_labels_and_hidden_object_still_classify():
@@ -359,3 +365,30 @@ def test_roi_setting_drops_objects_outside():
         render_scene(synthetic.opened_scene(), CAM)
     )
     assert obs.state == S.OPENED and obs.cube_area_px == 0 and obs.object_point is None
+
+
+@settings(max_examples=15, deadline=None)
+@given(
+    x=st.floats(0.40, 0.70),
+    y=st.floats(-0.25, 0.25),
+    yaw=st.floats(-3.1, 3.1),
+    state=st.sampled_from([S.FOLDED, S.EXPANDED, S.OPENED, S.OBJECT_IN_OPENING]),
+)
+def test_any_bag_pose_in_view_keeps_state_and_points_on_the_bag(x, y, yaw, state):
+    """Wherever the bag lies in view and however it is turned, the state holds and P points are on it."""
+    build = {
+        S.FOLDED: synthetic.folded_scene,
+        S.EXPANDED: synthetic.expanded_scene,
+        S.OPENED: synthetic.opened_scene,
+        S.OBJECT_IN_OPENING: synthetic.object_in_opening_scene,
+    }[state]
+    kw = (
+        {}
+        if state == S.OBJECT_IN_OPENING
+        else {"cube_center_m": (x, y + 0.3 if y < 0 else y - 0.3)}
+    )
+    scene = build(yaw_rad=yaw, center=(x, y), **kw)
+    obs = perceive(scene)
+    assert obs.state == state, obs.reason
+    if state != S.OPENED:
+        assert all(_on_bag(scene, p.position_m) for p in obs.primary_points)
