@@ -166,3 +166,59 @@ def test_full_pose_target(robot: RobotModel) -> None:
     pose[:3, 3] = [0.5, 0.15, 0.3]
     _run(ctrl, pose, 300)
     assert robot.tcp_pose(ctrl.q) == pytest.approx(pose, abs=2e-3)
+
+
+# qpsolvers' dense-to-sparse note and osqp's raise_error notice are not ours
+@pytest.mark.filterwarnings(
+    "ignore:Converted matrix", "ignore:The default value of raise_error"
+)
+def test_osqp_tick_equals_one_off_qp(robot: RobotModel) -> None:
+    """The persistent, warm-started tick solves the documented QP: same dq as a fresh qpsolvers solve."""
+    import qpsolvers
+
+    from motion.controller.osqp_backend import ROW_TIGHTENING_M
+
+    s = ControllerSettings(dt_s=0.02)
+    ctrl = make_controller("osqp", robot, settings=s)
+    ctrl.reset(robot.home_q)
+    rng = np.random.default_rng(5)
+    for k in range(60):
+        target = (
+            np.array([0.5, 0.0, -0.05])
+            if k % 20 < 10
+            else rng.uniform([0.35, -0.3, 0.05], [0.75, 0.3, 0.4])
+        )
+        q = ctrl.q.copy()
+        kin = robot.kinematics(q)
+        p_des, r_des = ctrl.resolve_target(target)
+        jt, v, w = (a.copy() for a in ctrl.task_rows(kin, p_des, r_des))
+        rhs = ctrl.damper_rhs(kin, contact=False).copy()
+        lo, hi = ctrl.step_bounds(q)
+        p_mat = jt.T @ (w[:, None] * jt) + (s.damping + s.posture_weight) * np.eye(7)
+        c = -jt.T @ (w * v) - s.posture_weight * s.posture_gain * (ctrl.posture_q - q)
+        ref = qpsolvers.solve_qp(  # a fresh dense one-off solve, polished
+            p_mat,
+            c,
+            G=-kin.sphere_jz,
+            h=-(rhs + ROW_TIGHTENING_M),
+            lb=lo,
+            ub=hi,
+            solver="osqp",
+            eps_abs=1e-10,
+            eps_rel=1e-10,
+            polishing=True,
+            max_iter=100000,
+        )
+        dq = ctrl.step(target)
+        assert ref is not None
+
+        def cost(x: np.ndarray, p_mat: np.ndarray = p_mat, c: np.ndarray = c) -> float:
+            return float(0.5 * x @ p_mat @ x + c @ x)
+
+        # the redundant direction is weighted only by damping and posture, so two
+        # solvers may differ there; the task motion and the optimum must agree
+        # (OSQP stops at eps_abs 1e-5 on the dual residual: ~1e-4 in the task rows)
+        assert ctrl.info.ok
+        assert jt @ dq == pytest.approx(jt @ ref, abs=1e-3)
+        assert cost(dq) <= cost(ref) + 1e-6
+        assert np.all(kin.sphere_jz @ dq - rhs >= -1e-6)
