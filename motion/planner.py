@@ -316,19 +316,19 @@ class Planner:
             sequences.append(
                 complementary_moves(first, self.frame, self.settings, start_tcp, point)
             )
-            targets["at"] = point
+            targets["at"] = sequences[-1].point_m  # LIFT: x, y where it lifts
         else:
             at = self._check_target("at_m", at_m)
             targets["at"] = at
             sequences.append(primary_moves(first, self.frame, self.settings, at))
             if second is not None:
                 point = self._complementary_point(second, to_m, height_m)
-                targets["to"] = point
                 sequences.append(
                     complementary_moves(
                         second, self.frame, self.settings, sequences[0].end_m, point
                     )
                 )
+                targets["to"] = sequences[-1].point_m
         return self._build(first, second, sequences, q0, targets)
 
     def _complementary_point(

@@ -216,3 +216,15 @@ def test_placo_backend_plans_pass_the_check(
         "grasp", (0.55, 0.0, 0.02), height_m=0.25, complementary="lift"
     )
     assert plan.checked and checker.check_plan(plan, p.speed_scale) == []
+
+
+def test_plan_summary_is_valid_json(planner: Planner) -> None:
+    """A LIFT plan's targets are finite (the lift point takes the grasp's x, y)."""
+    import json
+
+    plan = planner.plan_primitive(
+        "grasp", (0.55, 0.0, 0.02), height_m=0.3, complementary="lift"
+    )
+    text = json.dumps(plan.summary(), allow_nan=False)
+    assert plan.targets_m["to"] == pytest.approx((0.55, 0.0, 0.3), abs=1e-9)
+    assert "lift.lift" in text
