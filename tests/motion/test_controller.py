@@ -222,3 +222,18 @@ def test_osqp_tick_equals_one_off_qp(robot: RobotModel) -> None:
         assert jt @ dq == pytest.approx(jt @ ref, abs=1e-3)
         assert cost(dq) <= cost(ref) + 1e-6
         assert np.all(kin.sphere_jz @ dq - rhs >= -1e-6)
+
+
+def test_backends_follow_the_cell_tcp_offset() -> None:
+    """With a 0.20 m TCP, both backends put that TCP (not the URDF's 0.15 m one) on the target."""
+    from motion.cell import Cell
+    from motion.controller.placo_backend import urdf_with_tcp
+
+    assert 'xyz="0 0 0.2"' in urdf_with_tcp(0.2)
+    robot = RobotModel.load(Cell(tcp_offset_m=0.20))
+    target = np.array([0.55, 0.05, 0.2])
+    for name in ("osqp", "placo"):
+        ctrl = make_controller(name, robot, settings=ControllerSettings(dt_s=0.02))
+        ctrl.reset(robot.home_q)
+        _run(ctrl, target, 250)
+        assert np.linalg.norm(robot.tcp_position(ctrl.q) - target) < 1e-3, name
