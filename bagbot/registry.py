@@ -9,7 +9,9 @@ from __future__ import annotations
 from functools import lru_cache
 
 import bagbot.plugin
+import bagbot.real_plugin
 import learners.plugin
+import motion.drivers.plugin
 import motion.plugin
 import perception.plugin
 from plugins.manager import PluginSet, load_plugins
@@ -19,6 +21,8 @@ BUILTIN_PLUGINS: tuple[tuple[str, object], ...] = (
     ("bagbot.perception", perception.plugin),
     ("bagbot.motion", motion.plugin),
     ("bagbot.app", bagbot.plugin),
+    ("bagbot.real", bagbot.real_plugin),
+    ("bagbot.motion.drivers", motion.drivers.plugin),
 )
 
 

@@ -1,0 +1,201 @@
+"""``bagbot execute``: plan one primitive (pair), check it, confirm, and run it on the real arm.
+
+Coordinates are metres in the robot's base frame, ``X,Y,Z`` (write
+``--at=X,Y,Z`` when X is negative). PRIMITIVE is a primitive or a pair of Phi
+(``grasp+lift``), or ``home``: a joint-space move from where the arm is to the
+planner's start pose (checked like any plan).
+
+Order: connect (arm, then gripper, activated) -> read the arm's joints -> plan
+from there and pass the plan check -> print what will move -> confirm (unless
+``--yes``) -> move. Ctrl-C cancels the goal and stops the arm.
+
+Exit codes: 0 done; 1 nothing moved (the planner refused, or the operator said
+no); 2 bad input or a failure before motion (unreachable host, wrong joint
+names or count, gripper not activating, broken cell config); 3 the execution
+failed mid-way (the arm was stopped; the message says why); 130 interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+from typing import Any
+
+import numpy as np
+
+from bagbot.real_world import console_confirm, describe_plan, load_real_config
+from motion.errors import DriverError, PlanCheckError, UnreachableTarget
+from motion.plan import Plan, Segment
+from plugins.errors import InvalidValueError
+from plugins.states import Primitive, parse_pair
+
+EXIT_NOTHING_MOVED = 1
+EXIT_EXECUTION_FAILED = 3
+
+
+def _point(text: str | None, name: str) -> tuple[float, float, float] | None:
+    """Parse ``X,Y,Z`` metres (None passes through)."""
+    if text is None:
+        return None
+    parts = [p.strip() for p in str(text).split(",")]
+    try:
+        values = tuple(float(p) for p in parts)
+    except ValueError:
+        raise InvalidValueError(
+            name, text, "X,Y,Z in metres, e.g. 0.55,0.0,0.02"
+        ) from None
+    if len(values) != 3 or not all(np.isfinite(values)):
+        raise InvalidValueError(
+            name, text, "three finite comma-separated numbers X,Y,Z"
+        )
+    return values  # type: ignore[return-value]
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    """Register ``bagbot execute``."""
+    p = subparsers.add_parser(
+        "execute",
+        help="plan, check, confirm and execute a primitive on the real iiwa",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument(
+        "primitive", metavar="PRIMITIVE", help="e.g. grasp+lift, scratch+drag, home"
+    )
+    p.add_argument("--at", metavar="X,Y,Z", help="primary point, m, base frame")
+    p.add_argument(
+        "--to", metavar="X,Y,Z", help="complementary point (drag/place/carry), m"
+    )
+    p.add_argument(
+        "--height", type=float, metavar="H", help="LIFT height above the table, m"
+    )
+    p.add_argument(
+        "--driver", default="lbr-ros2", help="arm driver name (default lbr-ros2)"
+    )
+    p.add_argument("--host", help="robot PC running rosbridge_server")
+    p.add_argument("--port", type=int, help="rosbridge port (default 9090)")
+    p.add_argument(
+        "--gripper", default=None, help="gripper name, e.g. robotiq (default: none)"
+    )
+    p.add_argument(
+        "--gripper-port", help="/dev/ttyUSB0, tcp://HOST:PORT or rtu+tcp://HOST:PORT"
+    )
+    p.add_argument(
+        "--cell-config",
+        metavar="TOML",
+        help="cell config ([cell] [driver] [gripper] ...)",
+    )
+    p.add_argument(
+        "--speed-scale", type=float, help="extra slow-down of the plan, (0, 1]"
+    )
+    p.add_argument("--backend", default="osqp", choices=("osqp", "placo"))
+    p.add_argument("--yes", action="store_true", help="do not ask before moving")
+    p.set_defaults(func=run)
+
+
+def plan_home(q_from: Any, cell: Any) -> Plan | None:
+    """A checked joint-space move from ``q_from`` to the model's home pose (None if there)."""
+    from motion.check import assert_plan_safe
+    from motion.model import RobotModel
+    from motion.timing import time_path
+
+    model = RobotModel.load(cell)
+    q0 = np.asarray(q_from, dtype=float)
+    if float(np.max(np.abs(q0 - model.home_q))) < 1e-4:
+        return None
+    traj = time_path(np.linspace(q0, model.home_q, 20), model, cell)
+    tcp = np.stack([model.tcp_position(q) for q in traj.q])
+    end = tuple(float(v) for v in tcp[-1])
+    plan = Plan(
+        primary=Primitive.CARRY,
+        complementary=None,
+        segments=(Segment(Primitive.CARRY, "home", traj, contact=False, tcp_m=tcp),),
+        targets_m={"home": end},
+    )
+    assert_plan_safe(plan, cell=cell)
+    return dataclasses.replace(plan, checked=True)
+
+
+def _make_plan(args: argparse.Namespace, q_now: Any, cell: Any) -> Plan | None:
+    if args.primitive.strip().lower() == "home":
+        return plan_home(q_now, cell)
+    first, second = parse_pair(args.primitive)
+    from motion.planner import Planner
+
+    planner = Planner(cell=cell, backend=args.backend, start_q=q_now)
+    return planner.plan_primitive(
+        first,
+        _point(args.at, "--at"),
+        to_m=_point(args.to, "--to"),
+        height_m=args.height,
+        complementary=second,
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    """Connect, plan, confirm, execute."""
+    from bagbot.registry import default_plugins
+
+    if args.primitive.strip().lower() != "home":
+        parse_pair(args.primitive)  # bad names fail before any connection
+        if args.at is None:
+            raise InvalidValueError("--at", None, "a primary point X,Y,Z in metres")
+        _point(args.at, "--at"), _point(args.to, "--to")
+    cfg = load_real_config(args.cell_config)
+    plugins = default_plugins()
+    opts: dict[str, Any] = dict(cfg.driver)
+    if args.driver == "lbr-ros2":
+        for key, value in (
+            ("host", args.host),
+            ("port", args.port),
+            ("speed_scale", args.speed_scale),
+        ):
+            if value is not None:
+                opts[key] = value
+        opts.setdefault("workspace_min_m", cfg.cell.workspace_min_m)
+        opts.setdefault("workspace_max_m", cfg.cell.workspace_max_m)
+        opts["cell"] = cfg.cell
+    driver = plugins.drivers.create(args.driver, **opts)
+    gripper = None
+    if args.gripper not in (None, "", "none"):
+        gopts = dict(cfg.gripper)
+        if args.gripper_port:
+            gopts["port"] = args.gripper_port
+        gripper = plugins.grippers.create(args.gripper, **gopts)
+    driver.connect()
+    try:
+        if gripper is not None:
+            connect = getattr(gripper, "connect", None)
+            if callable(connect):
+                connect()
+            gripper.activate()
+        q_now = driver.joint_state().position
+        print(f"arm at {np.round(q_now, 4).tolist()} rad")
+        try:
+            plan = _make_plan(args, q_now, cfg.cell)
+        except (UnreachableTarget, PlanCheckError) as exc:
+            print(f"bagbot: nothing moved: {exc}", file=sys.stderr)
+            return EXIT_NOTHING_MOVED
+        if plan is None:
+            print("already at home; nothing to do")
+            return 0
+        speed = float(getattr(getattr(driver, "settings", None), "speed_scale", 1.0))
+        print(describe_plan(plan, args.driver, speed))
+        if not args.yes and not console_confirm("Move the arm?"):
+            print("bagbot: nothing moved (not confirmed)", file=sys.stderr)
+            return EXIT_NOTHING_MOVED
+        try:
+            result = driver.execute(plan, gripper)
+        except DriverError as exc:
+            print(f"bagbot: execution failed, arm stopped: {exc}", file=sys.stderr)
+            return EXIT_EXECUTION_FAILED
+        print(
+            f"done: {len(plan.segments)} segments, max tracking error "
+            f"{result.max_tracking_error_rad:.4f} rad; gripper: {result.gripper_log or 'no events'}"
+        )
+        return 0
+    finally:
+        if gripper is not None and callable(getattr(gripper, "disconnect", None)):
+            gripper.disconnect()
+        driver.close()

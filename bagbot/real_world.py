@@ -1,0 +1,364 @@
+"""The real cell as a :class:`~bagbot.world.World`: camera, arm driver and gripper from the registries.
+
+The cell config (TOML) holds every table the real cell needs, each optional
+except a calibrated camera::
+
+    [cell]        # motion.cell.Cell: table plane, workspace box, speed scaling
+    [camera]      # perception CameraSettings: intrinsics and T_base_camera (bagbot calibrate)
+    [driver]      # options of the arm driver (lbr-ros2: LbrRos2Settings fields)
+    [gripper]     # options of the gripper (robotiq: RobotiqSettings fields)
+    [calibration] # written by bagbot calibrate, for the record
+
+Safety: the world connects to the camera, the arm and the gripper when it is
+made, so an unreachable host, wrong joint names or count, a gripper that does
+not activate or an unplugged camera fail before anything moves. Every plan is
+described and confirmed by the operator (unless ``yes``) before it moves, and
+runs only through the driver's checks. A failed or declined execution raises
+a :class:`~motion.errors.DriverError`; the runner records such a step as
+failed, never as a training step.
+"""
+
+from __future__ import annotations
+
+import logging
+import tomllib
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from motion.cell import Cell, cell_from_dict
+from motion.drivers.base import ExecutionResult
+from motion.errors import DriverError, StartPoseMismatchError
+from motion.plan import Plan
+from perception.frames import RGBDFrame
+from perception.geometry import CameraSettings
+from plugins.errors import ConfigError
+
+log = logging.getLogger(__name__)
+
+Confirm = Callable[[str], bool]
+
+
+class OperatorDeclinedError(DriverError):
+    """The operator answered no; nothing moved."""
+
+    def __init__(self, what: str) -> None:
+        self.what = what
+        super().__init__(f"the operator declined: {what}; nothing moved")
+
+
+def console_confirm(question: str) -> bool:
+    """Ask on the terminal; only "y" or "yes" is a yes."""
+    try:
+        answer = input(f"{question} [y/N] ")
+    except (EOFError, OSError):  # no terminal: never a yes
+        return False
+    return answer.strip().lower() in ("y", "yes")
+
+
+@dataclass(frozen=True)
+class RealCellConfig:
+    """The parsed cell config file (see the module docstring)."""
+
+    cell: Cell = field(default_factory=Cell)
+    camera: CameraSettings = field(default_factory=CameraSettings)
+    driver: dict[str, Any] = field(default_factory=dict)
+    gripper: dict[str, Any] = field(default_factory=dict)
+    calibrated: bool = False
+    source: str = "<defaults>"
+
+
+def load_real_config(path: str | Path | None) -> RealCellConfig:
+    """Read the cell config; None gives the defaults (an uncalibrated camera)."""
+    if path is None:
+        return RealCellConfig()
+    p = Path(path)
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ConfigError(str(p), f"cannot read: {exc.strerror or exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(str(p), f"not valid TOML: {exc}") from None
+    known = {"cell", "camera", "driver", "gripper", "calibration"}
+    for key in data:
+        if key not in known:
+            raise ConfigError(
+                str(p), f"unknown table (known: {', '.join(sorted(known))})", key
+            )
+    camera_table = data.get("camera", {})
+    return RealCellConfig(
+        cell=cell_from_dict(data.get("cell", {}), source=f"{p} [cell]"),
+        camera=CameraSettings.from_dict(camera_table, source=f"{p} [camera]"),
+        driver=dict(data.get("driver", {})),
+        gripper=dict(data.get("gripper", {})),
+        calibrated="T_base_camera" in camera_table,
+        source=str(p),
+    )
+
+
+def describe_plan(plan: Plan, driver_name: str, speed_scale: float = 1.0) -> str:
+    """What will move, for the confirmation prompt."""
+    pair = plan.primary.value + (
+        f"+{plan.complementary.value}" if plan.complementary else ""
+    )
+    targets = ", ".join(
+        f"{k} ({', '.join(f'{v:.3f}' for v in xyz)}) m"
+        for k, xyz in plan.targets_m.items()
+    )
+    grips = (
+        ", ".join(
+            f"{e.command.value} after segment {e.after_segment}"
+            for e in plan.gripper_events
+        )
+        or "none"
+    )
+    lines = [
+        f"{driver_name}: {pair}, {len(plan.segments)} segments ({', '.join(s.name for s in plan.segments)}),"
+        f" {plan.duration_s / speed_scale:.1f} s of motion"
+        + (f" at speed scale {speed_scale:g}" if speed_scale != 1.0 else ""),
+        f"  targets: {targets or 'none'}",
+        f"  gripper: {grips}",
+        f"  plan check: {'passed' if plan.checked else 'NOT PASSED (will be refused)'}",
+    ]
+    return "\n".join(lines)
+
+
+class RealWorld:
+    """The real cell: observe with the camera, execute with the arm and the gripper."""
+
+    name = "real"
+
+    def __init__(
+        self,
+        camera_source: Any,
+        driver: Any,
+        gripper: Any,
+        camera: Any,
+        profile: Any,
+        cell: Cell,
+        confirm: Confirm | None = None,
+        yes: bool = False,
+        home_q: Any = None,
+        home_tolerance_rad: float = 0.02,
+    ) -> None:
+        self.camera_source = camera_source
+        self.driver = driver
+        self.gripper = gripper
+        self.camera = camera
+        self.profile = profile
+        self.cell = cell
+        self.confirm = confirm or console_confirm
+        self.yes = bool(yes)
+        self.home_q = None if home_q is None else np.asarray(home_q, dtype=float)
+        self.home_tolerance_rad = float(home_tolerance_rad)
+        self.last_outcome = None
+        self.executed = 0
+        self.failed = 0
+        self._connected: list[str] = []
+
+    # ---- connection ----------------------------------------------------
+    def connect(self) -> None:
+        """Camera, then arm, then gripper (activation moves the fingers, so it comes last).
+
+        Any failure closes what was opened and re-raises; the arm is never commanded here.
+        """
+        try:
+            self.camera_source.start()
+            self._connected.append("camera")
+            self.driver.connect()
+            self._connected.append("driver")
+            if self.gripper is not None:
+                connect = getattr(self.gripper, "connect", None)
+                if callable(connect):
+                    connect()
+                self._connected.append("gripper")
+                self.gripper.activate()
+        except BaseException:
+            self.close()
+            raise
+
+    def close(self) -> None:
+        """Release camera, gripper and arm connection (idempotent)."""
+        if "camera" in self._connected:
+            self.camera_source.stop()
+        if "gripper" in self._connected:
+            disconnect = getattr(self.gripper, "disconnect", None)
+            if callable(disconnect):
+                disconnect()
+        if "driver" in self._connected:
+            self.driver.close()
+        self._connected.clear()
+
+    # ---- the World protocol -------------------------------------------
+    def reset(self, seed: int | None = None, start_step: int = 1) -> None:
+        """Ask the operator to lay out the bag; check the arm is at the start pose."""
+        layout = (
+            "folded flat (task step 1)"
+            if start_step == 1
+            else "unfolded, opening not yet open (task step 2)"
+        )
+        question = (
+            f"Lay the bag {layout} in the workspace; the gripper will open. Ready?"
+        )
+        if not self.yes and not self.confirm(question):
+            raise OperatorDeclinedError(f"bag set-up for step {start_step}")
+        if self.home_q is not None:
+            q = self.driver.joint_state().position
+            if float(np.max(np.abs(q - self.home_q))) > self.home_tolerance_rad:
+                raise StartPoseMismatchError(
+                    q.tolist(), self.home_q.tolist(), self.home_tolerance_rad
+                )
+        if self.gripper is not None:
+            self.gripper.open()
+
+    def observe(self) -> RGBDFrame:
+        """One RGB-D frame from the camera."""
+        return self.camera_source.read()
+
+    def execute(self, plan: Plan) -> ExecutionResult:
+        """Describe, confirm (unless ``yes``) and run a checked plan; raise on any failure."""
+        self.last_outcome = None
+        speed = float(
+            getattr(getattr(self.driver, "settings", None), "speed_scale", 1.0)
+        )
+        text = describe_plan(plan, getattr(self.driver, "name", "driver"), speed)
+        log.info("about to move:\n%s", text)
+        if not self.yes and not self.confirm(f"{text}\nMove the arm?"):
+            self.failed += 1
+            raise OperatorDeclinedError("motion")
+        try:
+            result = self.driver.execute(plan, self.gripper)
+        except BaseException:
+            self.failed += 1
+            raise
+        if not result.success:  # a driver that reports instead of raising
+            self.failed += 1
+            raise DriverFailedError(result.message)
+        self.executed += 1
+        return result
+
+    def info(self) -> dict[str, Any]:
+        """JSON-ready description."""
+        return {
+            "name": self.name,
+            "bag": getattr(self.profile, "name", str(self.profile)),
+            "camera": self.camera.to_dict()
+            if hasattr(self.camera, "to_dict")
+            else None,
+            "camera_source": getattr(
+                self.camera_source, "name", type(self.camera_source).__name__
+            ),
+            "driver": getattr(self.driver, "name", type(self.driver).__name__),
+            "gripper": getattr(self.gripper, "name", None)
+            if self.gripper is not None
+            else None,
+            "executed": self.executed,
+            "failed": self.failed,
+        }
+
+    def state_dict(self) -> dict[str, Any]:
+        """Counts only: the bag's state is physical."""
+        return {"executed": self.executed, "failed": self.failed}
+
+    def load_state_dict(self, data: Mapping[str, Any]) -> None:
+        """Restore the counts (the operator restores the bag)."""
+        self.executed = int(data.get("executed", 0))
+        self.failed = int(data.get("failed", 0))
+
+
+class DriverFailedError(DriverError):
+    """A driver reported an unsuccessful execution."""
+
+    def __init__(self, message: str) -> None:
+        super().__init__(f"execution failed: {message}")
+
+
+def make_real_world(
+    config: Any = None,
+    seed: int = 0,
+    *,
+    camera: str = "realsense",
+    driver: str = "lbr-ros2",
+    gripper: str | None = "robotiq",
+    host: str | None = None,
+    port: int | None = None,
+    gripper_port: str | None = None,
+    cell_config: str | Path | None = None,
+    bag: str | None = None,
+    yes: bool = False,
+    confirm: Confirm | None = None,
+    camera_options: Mapping[str, Any] | None = None,
+    allow_uncalibrated: bool = False,
+    plugins: Any = None,
+    connect: bool = True,
+) -> RealWorld:
+    """The "real" world factory (keyword options; see docs/running-on-the-robot.md).
+
+    Options not given here are read from ``config.real`` when the run config
+    has such a mapping. ``gripper=None`` (or "none") runs without a gripper.
+    """
+    from bagbot.registry import default_plugins
+    from motion.model import RobotModel
+    from perception.profiles import load_profile
+
+    extra = dict(getattr(config, "real", None) or {})
+    camera = extra.get("camera", camera)
+    driver = extra.get("driver", driver)
+    gripper = extra.get("gripper", gripper)
+    host = host if host is not None else extra.get("host")
+    port = port if port is not None else extra.get("port")
+    gripper_port = (
+        gripper_port if gripper_port is not None else extra.get("gripper_port")
+    )
+    cell_config = cell_config if cell_config is not None else extra.get("cell_config")
+    yes = bool(yes or extra.get("yes", False))
+    bag = (
+        bag
+        or extra.get("bag")
+        or getattr(getattr(config, "sim", None), "bag", None)
+        or "bag1"
+    )
+
+    cfg = load_real_config(cell_config)
+    if not cfg.calibrated and not allow_uncalibrated:
+        raise ConfigError(
+            cfg.source,
+            "no [camera] T_base_camera: calibrate the camera first (bagbot calibrate) and pass --cell-config",
+            "camera.T_base_camera",
+        )
+    plugins = plugins or default_plugins()
+    driver_opts = dict(cfg.driver)
+    if driver == "lbr-ros2":
+        driver_opts.update(
+            {k: v for k, v in (("host", host), ("port", port)) if v is not None}
+        )
+        driver_opts.setdefault("workspace_min_m", cfg.cell.workspace_min_m)
+        driver_opts.setdefault("workspace_max_m", cfg.cell.workspace_max_m)
+        driver_opts["cell"] = cfg.cell
+    arm = plugins.drivers.create(driver, **driver_opts)
+    hand = None
+    if gripper not in (None, "", "none"):
+        gripper_opts = dict(cfg.gripper)
+        if gripper_port is not None:
+            gripper_opts["port"] = gripper_port
+        hand = plugins.grippers.create(gripper, **gripper_opts)
+    source = plugins.cameras.create(camera, **dict(camera_options or {}))
+    profile = load_profile(bag)
+    world = RealWorld(
+        source,
+        arm,
+        hand,
+        cfg.camera.model(),
+        profile,
+        cfg.cell,
+        confirm=confirm,
+        yes=yes,
+        home_q=RobotModel.load(cfg.cell).home_q,
+    )
+    if connect:
+        world.connect()
+    log.info("real world ready: %s", world.info())
+    return world
