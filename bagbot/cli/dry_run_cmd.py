@@ -249,7 +249,7 @@ def _plot(
     )
     axes[2].set_ylabel("sphere bottom above table (mm)")
     axes[2].set_xlabel("t (s)")
-    axes[2].legend(ncol=4, fontsize=6)
+    axes[2].legend(ncol=4, fontsize=6, loc="upper right")
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
