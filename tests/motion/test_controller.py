@@ -237,3 +237,45 @@ def test_backends_follow_the_cell_tcp_offset() -> None:
         ctrl.reset(robot.home_q)
         _run(ctrl, target, 250)
         assert np.linalg.norm(robot.tcp_position(ctrl.q) - target) < 1e-3, name
+
+
+@pytest.mark.parametrize("name", ["osqp", "placo"])
+def test_random_starts_and_targets_stay_safe(robot: RobotModel, name: str) -> None:
+    """Any safe start, any target (even below the table): every tick stays safe.
+
+    Every sphere stays above table + margin (true FK), every joint inside the guard band.
+    """
+    from hypothesis import HealthCheck, assume, given, settings
+    from hypothesis import strategies as st
+
+    from motion.cartesian import servo_settings
+
+    ctrl = make_controller(name, robot, settings=servo_settings())
+    unit = st.floats(0.0, 1.0)
+
+    @settings(
+        max_examples=40,
+        deadline=None,
+        suppress_health_check=[HealthCheck.filter_too_much],
+    )
+    @given(
+        q_frac=st.lists(unit, min_size=7, max_size=7),
+        targets=st.lists(
+            st.tuples(st.floats(0.1, 1.0), st.floats(-0.7, 0.7), st.floats(-0.3, 0.7)),
+            min_size=1,
+            max_size=3,
+        ),
+        contact=st.booleans(),
+    )
+    def prop(q_frac: list[float], targets: list[tuple], contact: bool) -> None:
+        q0 = ctrl.q_lo + np.array(q_frac) * (ctrl.q_hi - ctrl.q_lo)
+        assume(robot.clearances(q0, contact).min() > 0.0)
+        ctrl.reset(q0)
+        for target in targets:
+            for _ in range(12):
+                ctrl.step(np.array(target), contact)
+                assert robot.clearances(ctrl.q, contact).min() >= -1e-6
+                assert np.all(ctrl.q >= ctrl.q_lo - 1e-9)
+                assert np.all(ctrl.q <= ctrl.q_hi + 1e-9)
+
+    prop()
