@@ -517,6 +517,18 @@ class PlanChecker:
         out: list[Violation] = []
         if not plan.segments:
             return [Violation("empty_plan", -1, 0.0, 0.0, 1.0, "plan")]
+        for e in plan.gripper_events:
+            if not -1 <= e.after_segment < len(plan.segments):
+                out.append(
+                    Violation(
+                        "gripper_event",
+                        e.after_segment,
+                        0.0,
+                        e.after_segment,
+                        len(plan.segments) - 1,
+                        f"{e.command.value} event",
+                    )
+                )
         offset = 0.0
         prev_end = None if start_q is None else np.asarray(start_q, dtype=float)
         for k, seg in enumerate(plan.segments):

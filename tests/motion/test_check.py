@@ -223,3 +223,19 @@ def test_unchecked_segments_are_checked_individually(checker: PlanChecker) -> No
     assert "table_clearance" in _kinds(
         checker.check_plan(dataclasses.replace(plan, segments=(seg2,)))
     )
+
+
+def test_gripper_events_must_follow_a_segment(
+    grasp_plan: Plan, checker: PlanChecker
+) -> None:
+    """A gripper event after a segment that does not exist is a violation."""
+    from motion.plan import GripperCommand, GripperEvent
+
+    bad = dataclasses.replace(
+        grasp_plan,
+        gripper_events=(
+            *grasp_plan.gripper_events,
+            GripperEvent(99, GripperCommand.OPEN),
+        ),
+    )
+    assert "gripper_event" in _kinds(checker.check_plan(bad))
