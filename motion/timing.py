@@ -46,10 +46,14 @@ LIMIT_MARGIN = 0.97
 #: Waypoints closer than this (joint-space norm, rad) are merged.
 MIN_STEP_RAD = 1e-6
 #: TOPP-RA grid: this many grid points per waypoint interval, within the bounds below.
-GRID_PER_INTERVAL = 2
-MIN_GRIDPOINTS, MAX_GRIDPOINTS = 20, 120
+GRID_PER_INTERVAL = 1
+MIN_GRIDPOINTS, MAX_GRIDPOINTS = 16, 120
 #: Re-runs of TOPP-RA with tighter limits if the dense check finds creep.
 MAX_RETIGHTEN = 4
+#: Grid refinements (doubling) if TOPP-RA leaves a zero speed inside the path.
+MAX_REFINE = 3
+#: A grid segment whose end speeds sum to less than this fraction of the peak stalls.
+STALL_FRACTION = 1e-3
 
 
 class TimingError(MotionError):
@@ -193,6 +197,20 @@ def time_path(
     dt = 1.0 / rate
     for _attempt in range(MAX_RETIGHTEN + 1):
         traj = _toppra(path, grid, margin * v_cap, margin * a_cap)
+        for _refine in range(MAX_REFINE):
+            # a coarse grid can leave a (near) zero path speed at the grid point
+            # before the end, so one constant-acceleration segment starts and ends
+            # at rest and takes "forever". A finer grid removes it.
+            vel = traj._velocities  # type: ignore[attr-defined]
+            if float(np.min(vel[1:] + vel[:-1])) > STALL_FRACTION * float(vel.max()):
+                break
+            grid = np.linspace(0.0, ss[-1], 2 * grid.size - 1)
+            log.debug(
+                "zero interior path speed; refining the grid to %d points", grid.size
+            )
+            traj = _toppra(path, grid, margin * v_cap, margin * a_cap)
+        else:
+            raise TimingError("TOPP-RA stalls inside the path even on a fine grid")
         duration = float(traj.duration)
         if not math.isfinite(duration) or duration <= 0.0:
             raise TimingError(f"non-positive duration {duration}")

@@ -140,3 +140,29 @@ def test_vectorised_evaluation_matches_toppra(robot: RobotModel) -> None:
     assert q == pytest.approx(traj(t), abs=1e-12)
     assert qd == pytest.approx(traj(t, 1), abs=1e-12)
     assert qdd == pytest.approx(traj(t, 2), abs=1e-12)
+
+
+def test_no_stall_on_coarse_grids(robot: RobotModel, monkeypatch) -> None:
+    """Servoed paths timed on a deliberately coarse grid never stall near the end (sane durations)."""
+    import motion.timing as timing
+    from motion.cartesian import servo_line, servo_settings
+    from motion.controller import make_controller
+
+    monkeypatch.setattr(timing, "GRID_PER_INTERVAL", 1)
+    monkeypatch.setattr(timing, "MIN_GRIDPOINTS", 8)
+    ctrl = make_controller("osqp", robot, settings=servo_settings())
+    rng = np.random.default_rng(1)
+    q = servo_line(ctrl, robot.home_q, np.array([0.5, 0.0, 0.3])).q_end
+    timed = 0
+    while timed < 25:
+        goal = rng.uniform([0.35, -0.35, 0.06], [0.75, 0.35, 0.45])
+        try:
+            path = servo_line(ctrl, q, goal)
+        except Exception:
+            continue
+        traj = timing.time_path(path.q_rad, robot)
+        # <= 0.7 m of TCP travel at half speed: a few seconds at most
+        assert 0.0 < traj.duration < 4.0
+        _assert_within(robot, traj, robot.cell.speed_scale, robot.cell.accel_scale)
+        q = path.q_end
+        timed += 1
