@@ -94,27 +94,40 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def plan_home(q_from: Any, cell: Any) -> Plan | None:
-    """A checked joint-space move from ``q_from`` to the model's home pose (None if there)."""
+def plan_joint_move(
+    q_from: Any, q_to: Any, cell: Any, name: str = "joint move"
+) -> Plan | None:
+    """A checked straight joint-space move from ``q_from`` to ``q_to`` (None: already there).
+
+    TOPP-RA times it under the cell's scaled limits; the plan check then holds it
+    to every safety invariant (a straight joint move can still swing through
+    the table, and then it is refused with PlanCheckError).
+    """
     from motion.check import assert_plan_safe
     from motion.model import RobotModel
     from motion.timing import time_path
 
     model = RobotModel.load(cell)
-    q0 = np.asarray(q_from, dtype=float)
-    if float(np.max(np.abs(q0 - model.home_q))) < 1e-4:
+    q0, q1 = np.asarray(q_from, dtype=float), np.asarray(q_to, dtype=float)
+    if float(np.max(np.abs(q0 - q1))) < 1e-4:
         return None
-    traj = time_path(np.linspace(q0, model.home_q, 20), model, cell)
+    traj = time_path(np.linspace(q0, q1, 20), model, cell)
     tcp = np.stack([model.tcp_position(q) for q in traj.q])
-    end = tuple(float(v) for v in tcp[-1])
     plan = Plan(
         primary=Primitive.CARRY,
         complementary=None,
-        segments=(Segment(Primitive.CARRY, "home", traj, contact=False, tcp_m=tcp),),
-        targets_m={"home": end},
+        segments=(Segment(Primitive.CARRY, name, traj, contact=False, tcp_m=tcp),),
+        targets_m={name: tuple(float(v) for v in tcp[-1])},
     )
     assert_plan_safe(plan, cell=cell)
     return dataclasses.replace(plan, checked=True)
+
+
+def plan_home(q_from: Any, cell: Any) -> Plan | None:
+    """A checked joint-space move from ``q_from`` to the model's home pose (None if there)."""
+    from motion.model import RobotModel
+
+    return plan_joint_move(q_from, RobotModel.load(cell).home_q, cell, "home")
 
 
 def _make_plan(args: argparse.Namespace, q_now: Any, cell: Any) -> Plan | None:

@@ -1,0 +1,306 @@
+"""``bagbot calibrate``: hand-eye calibration of the fixed camera (eye-to-hand, ChArUco on the flange).
+
+Two ways to get samples:
+
+- ``--collect POSES.toml --host HOST``: the arm visits each joint
+  configuration of ``[[pose]] q_rad = [...]`` (each move planned as a straight
+  joint move and passed through the plan check, confirmed unless ``--yes``),
+  waits ``--settle`` seconds, grabs a frame and records the measured joints and
+  the flange pose (forward kinematics). Images and ``samples.json`` go to
+  ``--dir``.
+- ``--dir DIR`` alone: solve from a directory written before (or by hand:
+  ``samples.json`` lists ``{"image": "000.png", "T_base_gripper": 4x4}`` or
+  ``{"image": ..., "q_rad": [7 joints]}``, plus ``"intrinsics"``).
+
+Then the board is found in every image (poses where it is not are skipped and
+reported), ``cv2.calibrateHandEye`` solves T_base_camera, the ``[camera]``
+table of ``--cell-config`` is written (other tables kept) and the residual is
+printed. Exit 2 on bad input (too few usable images, a broken file, ...).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+
+from bagbot.real_world import console_confirm, describe_plan, load_real_config
+from perception.geometry import CameraIntrinsics
+from perception.handeye import (
+    METHODS,
+    BoardNotFoundError,
+    BoardSpec,
+    HandEyeSample,
+    best_of_methods,
+    detect_board,
+    dump_toml,
+    solve_eye_to_hand,
+    update_cell_config,
+)
+from plugins.errors import ConfigError, InvalidValueError
+
+SAMPLES_FILE = "samples.json"
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    """Register ``bagbot calibrate``."""
+    p = subparsers.add_parser(
+        "calibrate",
+        help="hand-eye calibration of the cell camera (ChArUco board on the flange)",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument(
+        "--dir",
+        required=True,
+        metavar="DIR",
+        help="images + samples.json (read, or written by --collect)",
+    )
+    p.add_argument(
+        "--collect",
+        metavar="POSES.toml",
+        help="joint configurations to visit ([[pose]] q_rad = [...])",
+    )
+    p.add_argument("--host", help="robot PC running rosbridge_server (with --collect)")
+    p.add_argument("--port", type=int, help="rosbridge port")
+    p.add_argument("--driver", default="lbr-ros2")
+    p.add_argument(
+        "--camera", default="realsense", help="camera source name (with --collect)"
+    )
+    p.add_argument(
+        "--camera-option",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="camera source option, repeatable (e.g. serial=123, or color='shots/*.png' for files)",
+    )
+    p.add_argument(
+        "--settle", type=float, default=1.0, help="seconds to wait at each pose"
+    )
+    p.add_argument(
+        "--cell-config",
+        required=True,
+        metavar="TOML",
+        help="cell config to update ([camera] is written)",
+    )
+    p.add_argument("--board", default="7x5", help="ChArUco squares XxY (default 7x5)")
+    p.add_argument("--square", type=float, default=0.04, help="square side, m")
+    p.add_argument("--marker", type=float, default=0.03, help="marker side, m")
+    p.add_argument("--dictionary", default="DICT_5X5_100")
+    p.add_argument("--method", default="best", choices=("best", *METHODS))
+    p.add_argument("--yes", action="store_true", help="do not ask before each move")
+    p.set_defaults(func=run)
+
+
+def _board(args: argparse.Namespace) -> BoardSpec:
+    try:
+        sx, sy = (int(v) for v in str(args.board).lower().split("x"))
+    except ValueError:
+        raise InvalidValueError(
+            "--board", args.board, "squares as XxY, e.g. 7x5"
+        ) from None
+    return BoardSpec(sx, sy, args.square, args.marker, args.dictionary)
+
+
+def _options(pairs: list[str]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for pair in pairs:
+        key, sep, value = pair.partition("=")
+        if not sep or not key.strip():
+            raise InvalidValueError("--camera-option", pair, "KEY=VALUE")
+        out[key.strip()] = int(value) if value.strip().isdigit() else value
+    return out
+
+
+def _read_json(path: Path) -> dict[str, Any]:
+    try:
+        data = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise ConfigError(
+            str(path), "file not found (run with --collect first, or write it)"
+        ) from None
+    except (OSError, json.JSONDecodeError) as exc:
+        raise ConfigError(str(path), f"cannot read: {exc}") from None
+    if not isinstance(data, dict) or not isinstance(data.get("samples"), list):
+        raise ConfigError(str(path), 'expected {"intrinsics": {...}, "samples": [...]}')
+    return data
+
+
+def _flange_pose(sample: dict[str, Any], model: Any, source: str) -> np.ndarray:
+    if "T_base_gripper" in sample:
+        T = np.asarray(sample["T_base_gripper"], dtype=float)
+        if T.shape != (4, 4):
+            raise ConfigError(
+                source, f"T_base_gripper has shape {T.shape}, expected 4x4"
+            )
+        return T
+    if "q_rad" in sample:
+        return model().flange_pose(np.asarray(sample["q_rad"], dtype=float))
+    raise ConfigError(source, "a sample needs T_base_gripper or q_rad")
+
+
+def solve_directory(
+    directory: Path, spec: BoardSpec, method: str
+) -> tuple[Any, CameraIntrinsics, list[str]]:
+    """Detect the board in every sample image and solve; returns (result, intrinsics, skipped)."""
+    data = _read_json(directory / SAMPLES_FILE)
+    source = str(directory / SAMPLES_FILE)
+    intr = CameraIntrinsics.from_dict(
+        data.get("intrinsics", {}), source=f"{source} intrinsics"
+    )
+    cache: list[Any] = []
+
+    def model() -> Any:
+        if not cache:
+            from motion.model import RobotModel
+
+            cache.append(RobotModel.load())
+        return cache[0]
+
+    samples, skipped = [], []
+    for k, entry in enumerate(data["samples"]):
+        where = f"sample {k} ({entry.get('image')})"
+        image = cv2.imread(
+            str(directory / str(entry.get("image", ""))), cv2.IMREAD_GRAYSCALE
+        )
+        if image is None:
+            raise ConfigError(source, f"{where}: image cannot be read")
+        try:
+            det = detect_board(image, intr, spec, where)
+        except BoardNotFoundError as exc:
+            skipped.append(str(exc))
+            continue
+        samples.append(
+            HandEyeSample(_flange_pose(entry, model, source), det.T_camera_target)
+        )
+    result = (
+        best_of_methods(samples)
+        if method == "best"
+        else solve_eye_to_hand(samples, method)
+    )
+    return result, intr, skipped
+
+
+def _load_poses(path: str) -> list[list[float]]:
+    try:
+        data = tomllib.loads(Path(path).read_text())
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise ConfigError(path, f"cannot read: {exc}") from None
+    poses = data.get("pose")
+    if not isinstance(poses, list) or not poses:
+        raise ConfigError(
+            path, "expected [[pose]] tables with q_rad = [7 joint angles]", "pose"
+        )
+    out = []
+    for k, entry in enumerate(poses):
+        q = entry.get("q_rad") if isinstance(entry, dict) else None
+        if not isinstance(q, list) or len(q) != 7:
+            raise ConfigError(
+                path, f"pose {k}: q_rad must list 7 joint angles in rad", "q_rad"
+            )
+        out.append([float(v) for v in q])
+    return out
+
+
+def collect(args: argparse.Namespace, directory: Path) -> None:
+    """Visit the poses with the arm and record images, joints and flange poses."""
+    from bagbot.cli.execute_cmd import plan_joint_move
+    from bagbot.registry import default_plugins
+    from motion.model import RobotModel
+
+    poses = _load_poses(args.collect)
+    cfg = load_real_config(
+        args.cell_config if Path(args.cell_config).exists() else None
+    )
+    plugins = default_plugins()
+    opts: dict[str, Any] = dict(cfg.driver)
+    if args.driver == "lbr-ros2":
+        opts.update(
+            {
+                k: v
+                for k, v in (("host", args.host), ("port", args.port))
+                if v is not None
+            }
+        )
+        opts["cell"] = cfg.cell
+    camera = plugins.cameras.create(args.camera, **_options(args.camera_option))
+    driver = plugins.drivers.create(args.driver, **opts)
+    model = RobotModel.load(cfg.cell)
+    directory.mkdir(parents=True, exist_ok=True)
+    samples: list[dict[str, Any]] = []
+    intrinsics: CameraIntrinsics | None = None
+    camera.start()
+    try:
+        driver.connect()
+        for k, q_target in enumerate(poses):
+            plan = plan_joint_move(
+                driver.joint_state().position, q_target, cfg.cell, f"pose {k}"
+            )
+            if plan is not None:
+                print(describe_plan(plan, args.driver))
+                if not args.yes and not console_confirm(
+                    f"Move to calibration pose {k}?"
+                ):
+                    print(
+                        f"stopped before pose {k}; {len(samples)} samples kept",
+                        file=sys.stderr,
+                    )
+                    break
+                driver.execute(plan)
+            time.sleep(args.settle)
+            frame = camera.read()
+            intrinsics = frame.intrinsics or intrinsics
+            q = driver.joint_state().position
+            name = f"{k:03d}.png"
+            cv2.imwrite(str(directory / name), frame.color_bgr)
+            samples.append(
+                {
+                    "image": name,
+                    "q_rad": q.tolist(),
+                    "T_base_gripper": model.flange_pose(q).tolist(),
+                }
+            )
+            print(f"pose {k}: recorded {name}")
+    finally:
+        driver.close()
+        camera.stop()
+    if intrinsics is None:
+        raise ConfigError(args.camera, "the camera reported no intrinsics")
+    (directory / SAMPLES_FILE).write_text(
+        json.dumps({"intrinsics": intrinsics.to_dict(), "samples": samples}, indent=1)
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    """Collect (optionally), solve, write the cell config, report the residual."""
+    spec = _board(args)
+    directory = Path(args.dir)
+    if args.collect:
+        collect(args, directory)
+    result, intr, skipped = solve_directory(directory, spec, args.method)
+    path = Path(args.cell_config)
+    existing: dict[str, Any] = {}
+    if path.exists():
+        try:
+            existing = tomllib.loads(path.read_text())
+        except tomllib.TOMLDecodeError as exc:
+            raise ConfigError(str(path), f"not valid TOML: {exc}") from None
+    path.write_text(dump_toml(update_cell_config(existing, result, intr, spec)))
+    for line in skipped:
+        print(f"skipped: {line}")
+    fig = result.summary()
+    t = result.T_base_camera[:3, 3]
+    print(
+        f"T_base_camera: camera at ({t[0]:.4f}, {t[1]:.4f}, {t[2]:.4f}) m; method {fig['method']}, "
+        f"{fig['samples']} samples; residual rms {fig['rms_residual_mm']} mm (max {fig['max_residual_mm']}),"
+        f" {fig['rms_residual_deg']} deg (max {fig['max_residual_deg']})"
+    )
+    print(f"wrote [camera] and [calibration] to {path}")
+    return 0
