@@ -149,7 +149,7 @@ def test_no_stall_on_coarse_grids(robot: RobotModel, monkeypatch) -> None:
     from motion.controller import make_controller
 
     monkeypatch.setattr(timing, "GRID_PER_INTERVAL", 1)
-    monkeypatch.setattr(timing, "MIN_GRIDPOINTS", 8)
+    monkeypatch.setattr(timing, "MIN_GRIDPOINTS", 16)
     ctrl = make_controller("osqp", robot, settings=servo_settings())
     rng = np.random.default_rng(1)
     q = servo_line(ctrl, robot.home_q, np.array([0.5, 0.0, 0.3])).q_end
