@@ -314,7 +314,6 @@ class RobotModel:
         self._jz_coef = np.ones(
             (n_s, 3)
         )  # rows [1, y, -x]: z velocity from [v_z, w_x, w_y]
-        self._tcp_h = self.tcp_in_joint.homogeneous
 
     def _centers(self) -> NDArray[np.float64]:
         o = self.data.oMi
@@ -335,6 +334,6 @@ class RobotModel:
         # d.J is the world-frame Jacobian: column k = [v_k; w_k] at the base origin, so
         # the z velocity of a point p from joint k is v_kz + w_kx p_y - w_ky p_x
         jz = (coef @ d.J[2:5]) * self._sphere_mask
-        tcp = d.oMi[self._tcp_joint].homogeneous @ self._tcp_h
+        tcp = pin.updateFramePlacement(m, d, self.tcp_frame_id).homogeneous
         jt = pin.getFrameJacobian(m, d, self.tcp_frame_id, pin.LOCAL_WORLD_ALIGNED)
         return Kinematics(tcp, jt, centers, jz)
