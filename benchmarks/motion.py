@@ -9,6 +9,7 @@ tick is timed end to end (FK, Jacobians, QP build, solve). The plan row needs
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -177,8 +178,10 @@ def main() -> None:
     print("-" * 76)
     for name, med, p99, note in rows:
         print(f"{name:28s} {med:>12s} {p99:>12s}  {note}")
+    load = os.getloadavg()
     print(
-        f"({len(targets)} ticks per backend; {args.segments} segments; {args.plans} plans)"
+        f"({len(targets)} ticks per backend; {args.segments} segments; {args.plans} plans;"
+        f" load average {load[0]:.2f} on {os.cpu_count()} cores)"
     )
 
 
