@@ -52,7 +52,9 @@ def opening_area_polygon(points_px: np.ndarray) -> float:
     return shoelace_area(order_by_angle(points_px))
 
 
-def _find_closest_node(target: tuple[float, float], pts: list[tuple[float, float]]):
+def _find_closest_node(
+    target: tuple[float, float], pts: list[tuple[float, float]]
+) -> tuple[int, tuple[float, float]]:
     """FindClosestNode: (index, point) of the point of ``pts`` nearest ``target``.
 
     Ties go to the lowest index; distance 0 counts (the target itself, if in
@@ -66,7 +68,9 @@ def _find_closest_node(target: tuple[float, float], pts: list[tuple[float, float
     return best_i, pts[best_i]
 
 
-def _triangle_area(a, b, c) -> float:
+def _triangle_area(
+    a: tuple[float, float], b: tuple[float, float], c: tuple[float, float]
+) -> float:
     return abs((b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1])) / 2.0
 
 

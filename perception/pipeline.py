@@ -366,7 +366,15 @@ class Perceiver:
             PosePoint(tuple(p), tuple(q), label) for p, q in zip(uv, xyz, strict=True)
         )
 
-    def _fixed_height_points(self, uv, heights, label, frame, camera, use_depth):
+    def _fixed_height_points(
+        self,
+        uv: np.ndarray,
+        heights: np.ndarray,
+        label: str,
+        frame: RGBDFrame,
+        camera: CameraModel | None,
+        use_depth: bool,
+    ) -> tuple[PosePoint, ...]:
         uv = np.asarray(uv, float).reshape(-1, 2)
         if not use_depth:
             return tuple(PosePoint((u, v), None, label) for u, v in uv.tolist())

@@ -128,7 +128,7 @@ def _clean(mask: np.ndarray, open_px: int, close_px: int) -> np.ndarray:
     return mask
 
 
-def _largest(mask: np.ndarray, min_area: float):
+def _largest(mask: np.ndarray, min_area: float) -> tuple[np.ndarray | None, float]:
     contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
     best, best_area = None, 0.0
     for c in contours:
@@ -148,7 +148,9 @@ def _centroid(contour: np.ndarray) -> tuple[float, float]:
     return m["m10"] / m["m00"], m["m01"] / m["m00"]
 
 
-def crop_roi(image: np.ndarray, roi_px: tuple[int, int, int, int] | None):
+def crop_roi(
+    image: np.ndarray, roi_px: tuple[int, int, int, int] | None
+) -> tuple[np.ndarray, tuple[int, int]]:
     """The ROI view of ``image`` and its offset; the ROI is clipped to the frame."""
     if roi_px is None:
         return image, (0, 0)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 
@@ -30,7 +31,10 @@ def _rotate(
 
 
 def bag_outline(
-    length_m: float, width_m: float, yaw_rad: float = 0.0, center=BAG_CENTER_M
+    length_m: float,
+    width_m: float,
+    yaw_rad: float = 0.0,
+    center: tuple[float, float] = BAG_CENTER_M,
 ) -> np.ndarray:
     """(4, 2) xy corners of a flat rectangular bag."""
     hl, hw = length_m / 2, width_m / 2
@@ -45,7 +49,7 @@ def opening_labels(
     n_labels: int = 7,
     edge_inset_m: float = 0.06,
     yaw_rad: float = 0.0,
-    center=BAG_CENTER_M,
+    center: tuple[float, float] = BAG_CENTER_M,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Label centres (n, 2) on the mouth ellipse and the mouth polygon (32, 2)."""
     mouth = np.array([length_m / 2 - edge_inset_m, 0.0])
@@ -67,7 +71,7 @@ def flat_bag_scene(
     mouth_halfwidth_m: float = 0.12,
     n_labels: int = 7,
     yaw_rad: float = 0.0,
-    center=BAG_CENTER_M,
+    center: tuple[float, float] = BAG_CENTER_M,
     cube_center_m: tuple[float, float] | None = CUBE_ON_TABLE_M,
 ) -> Scene:
     """A bag on the table; ``gape_m`` None hides the labels (closed or folded)."""
@@ -93,22 +97,22 @@ def flat_bag_scene(
     )
 
 
-def folded_scene(**kw) -> Scene:
+def folded_scene(**kw: Any) -> Scene:
     """s0: the bag folded in half (17.5 cm x 35 cm, ~17 000 px), labels hidden."""
     return flat_bag_scene(length_m=0.175, **kw)
 
 
-def expanded_scene(**kw) -> Scene:
+def expanded_scene(**kw: Any) -> Scene:
     """s1: unfolded (~34 000 px) with a barely gaping mouth (~90 px opening)."""
     return flat_bag_scene(gape_m=0.0012, **kw)
 
 
-def opened_scene(**kw) -> Scene:
+def opened_scene(**kw: Any) -> Scene:
     """s2: unfolded with the mouth open (~3 500 px opening), cube on the table."""
     return flat_bag_scene(gape_m=0.04, **kw)
 
 
-def object_in_opening_scene(**kw) -> Scene:
+def object_in_opening_scene(**kw: Any) -> Scene:
     """s3: opened, the cube standing in the mouth."""
     scene = opened_scene(cube_center_m=None, **kw)
     mouth = scene.label_points_m.mean(axis=0)
