@@ -8,7 +8,7 @@ later (``motion.timing``). Every tick already obeys the joint limits minus
 the guard band and the table rows of the controller.
 
 A goal that cannot be reached raises :class:`motion.errors.UnreachableTarget`
-with the reason ("workspace", "table", "joint limits", "singularity",
+with the reason ("workspace", "table", "reach", "joint limits", "singularity",
 "infeasible", "path deviation", "not converged"); a path is never returned
 truncated.
 """
@@ -219,7 +219,19 @@ def _check_goal(ctrl: CartesianController, goal_p: NDArray, target: object) -> N
             tuple(goal_p.tolist()),
             f"workspace (box {cell.workspace_min_m} .. {cell.workspace_max_m} m)",
         )
-    del target
+    _, r_des = ctrl.resolve_target(np.asarray(target, dtype=float))
+    if r_des is None and ctrl.settings.orientation == "free":
+        return
+    tool_axis = r_des[:, 2] if r_des is not None else np.array([0.0, 0.0, -1.0])
+    model = ctrl.model
+    wrist = goal_p - model.wrist_to_tcp_m * tool_axis
+    dist = float(np.linalg.norm(wrist - model.shoulder_m))
+    if dist > model.arm_reach_m - 1e-6:
+        raise UnreachableTarget(
+            tuple(goal_p.tolist()),
+            f"reach (the wrist would be {dist:.3f} m from the shoulder;"
+            f" the arm reaches {model.arm_reach_m:.3f} m)",
+        )
 
 
 def servo_waypoints(

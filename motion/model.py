@@ -208,6 +208,17 @@ class RobotModel:
         ).astype(float)
         self.finger_index = np.flatnonzero(self.sphere_is_finger)
         self._tcp_joint = flange.parentJoint
+        # reach: shoulder (A2), elbow (A4) and wrist (A6) centres are fixed on the
+        # chain, so the wrist can be at most upper arm + forearm from the shoulder
+        o = self.joint_origins(np.zeros(N_JOINTS))
+        flange_at_zero = self.flange_pose(np.zeros(N_JOINTS))[:3, 3]
+        self.shoulder_m = o[1].copy()
+        self.arm_reach_m = float(
+            np.linalg.norm(o[3] - o[1]) + np.linalg.norm(o[5] - o[3])
+        )
+        self.wrist_to_tcp_m = float(
+            np.linalg.norm(flange_at_zero - o[5]) + cell.tcp_offset_m
+        )
         self._prepare_fast_path()
 
     @classmethod

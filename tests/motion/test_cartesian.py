@@ -67,6 +67,8 @@ def test_contact_goes_lower_than_free(robot: RobotModel, ctrl) -> None:
         ((1.2, 0.0, 0.2), "workspace"),
         ((0.5, 0.9, 0.2), "workspace"),
         ((0.5, 0.0, 0.9), "workspace"),
+        ((0.85, 0.45, 0.75), "reach"),
+        ((0.85, 0.45, 0.02), "reach"),
     ],
 )
 def test_unreachable_raises_with_reason(
@@ -112,3 +114,13 @@ def test_unreachable_far_corner_under_table_margin(robot: RobotModel) -> None:
         ("joint limits", "singularity", "path deviation", "infeasible")
     )
     assert "q_rad" in (info.value.detail or {}) or info.value.reason.startswith("path")
+
+
+def test_reach_check_matches_the_arm() -> None:
+    """The reach figures come from the URDF: 0.42 + 0.40 m arm, 0.126 m + TCP offset wrist."""
+    from motion.cell import Cell
+
+    robot = RobotModel.load(Cell(tcp_offset_m=0.2))
+    assert robot.arm_reach_m == pytest.approx(0.82, abs=1e-9)
+    assert robot.wrist_to_tcp_m == pytest.approx(0.326, abs=1e-9)
+    assert robot.shoulder_m == pytest.approx([0.0, 0.0, 0.36], abs=1e-12)
