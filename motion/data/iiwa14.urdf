@@ -33,6 +33,10 @@
       <origin xyz="0 0.09 0" rpy="0 0 0"/>
       <geometry><sphere radius="0.09"/></geometry>
     </collision>
+    <collision name="upper_arm">
+      <origin xyz="0 0.17 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.075"/></geometry>
+    </collision>
   </link>
   <link name="lbr_link_3">
     <inertial>
@@ -58,6 +62,10 @@
     <collision name="link4">
       <origin xyz="0 0.08 0" rpy="0 0 0"/>
       <geometry><sphere radius="0.08"/></geometry>
+    </collision>
+    <collision name="forearm">
+      <origin xyz="0 0.17 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.075"/></geometry>
     </collision>
   </link>
   <link name="lbr_link_5">
