@@ -77,6 +77,42 @@ def _path_length_m(
     return total + math.dist(last, start)
 
 
+class _PrimitiveGeometry:
+    """What the skip-planning loop needs of the planner: the table frame and primitive settings."""
+
+    def __init__(self) -> None:
+        import numpy as np
+
+        from motion.cell import load_cell
+        from motion.model import RobotModel
+        from motion.primitive_settings import PrimitiveSettings
+        from motion.primitives import TableFrame
+
+        cell = load_cell()
+        self.model = RobotModel.load(cell)
+        # The gripper's drops below the TCP, measured on the model as
+        # motion.planner.table_frame does (that module imports TOPP-RA, a second
+        # per process; a test checks both agree).
+        q = self.model.home_q
+        pose = self.model.tcp_pose(q)
+        local = (self.model.sphere_centers(q) - pose[:3, 3]) @ pose[:3, :3]
+        drop = local[:, 2] + self.model.sphere_radii
+        q2 = q + 0.3
+        pose2 = self.model.tcp_pose(q2)
+        local2 = (self.model.sphere_centers(q2) - pose2[:3, 3]) @ pose2[:3, :3]
+        rigid = np.all(np.abs(local2 - local) < 1e-9, axis=1)
+        fingers = self.model.sphere_is_finger
+        self.frame = TableFrame(
+            table_z_m=cell.table_z_m,
+            table_margin_m=cell.table_margin_m,
+            contact_margin_m=cell.contact_margin_m,
+            fingertip_drop_m=float(drop[fingers].max()) if fingers.any() else 0.0,
+            free_drop_m=float(drop[rigid].max()),
+        )
+        self.settings = PrimitiveSettings()
+        self.start_q = q
+
+
 class Loop:
     """World + perception + planning for one run (see module docstring)."""
 
@@ -104,12 +140,14 @@ class Loop:
 
     @property
     def planner(self) -> Any:
-        """The motion planner on the default cell."""
+        """The motion planner on the default cell (only its primitive geometry when skipping)."""
         if self._planner is None:
-            from motion.planner import Planner
+            if self.planning == "skip":
+                self._planner = _PrimitiveGeometry()
+            else:
+                from motion.planner import Planner
 
-            backend = self.config.sim.planner_backend
-            self._planner = Planner(backend=backend)
+                self._planner = Planner(backend=self.config.sim.planner_backend)
             if self.sim:
                 self.world.bag.fingertip_drop_m = self._planner.frame.fingertip_drop_m
         return self._planner

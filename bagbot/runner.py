@@ -318,22 +318,26 @@ class Trainer:
                 }
             )
         if self.steplog is not None and self.run_dir is not None:
-            offset = self.steplog.append(record)
-            save_checkpoint(
-                self.run_dir,
-                {
-                    "learner": self.learner.state_dict(),
-                    "learner_name": self.config.train.learner,
-                    "world": self.world.state_dict(),
-                    "position": pos.to_dict(),
-                    "totals": self.totals.to_dict(),
-                    "curve": self.curve,
-                    "log_offset": offset,
-                    "log_records": pos.records,
-                },
-            )
+            self._checkpoint(self.steplog.append(record))
         if self.progress is not None:
             self.progress(record, pos, self.total_steps)
+
+    def _checkpoint(self, log_offset: int) -> None:
+        """Save learner, world, position and totals with the log offset they match."""
+        assert self.run_dir is not None
+        save_checkpoint(
+            self.run_dir,
+            {
+                "learner": self.learner.state_dict(),
+                "learner_name": self.config.train.learner,
+                "world": self.world.state_dict(),
+                "position": self.position.to_dict(),
+                "totals": self.totals.to_dict(),
+                "curve": self.curve,
+                "log_offset": log_offset,
+                "log_records": self.position.records,
+            },
+        )
 
     # ------------------------------------------------------------ run
 
@@ -357,6 +361,9 @@ class Trainer:
             }
             write_atomic(self.run_dir / META_NAME, json.dumps(meta, indent=2))
         self.steplog = StepLog(self.run_dir / LOG_NAME)
+        if fresh:
+            # An initial checkpoint: a run killed before its first step resumes from zero.
+            self._checkpoint(0)
 
     def run(self, max_records: int | None = None) -> dict[str, Any]:
         """Train until done (or ``max_records`` more records); return the summary."""

@@ -51,7 +51,7 @@ class BagDynamics:
     folded_fraction: tuple[float, float] = (0.48, 0.6)
     unfolded_fraction: tuple[float, float] = (0.86, 1.0)
     # unfold (s0)
-    unfold_p_max: float = 0.9
+    unfold_p_max: float = 0.93
     unfold_center: tuple[float, float] = (0.5, -0.5)
     unfold_sigma: float = 0.55
     lift_height_opt_m: float = 0.30
@@ -75,7 +75,7 @@ class BagDynamics:
     # carry (s3)
     carry_p_max: float = 0.99
     carry_center: tuple[float, float] = (0.0, 0.6)
-    carry_sigma: float = 0.65
+    carry_sigma: float = 0.8
     # every outcome is noisy: relative noise of areas
     area_noise: float = 0.03
 

@@ -1,0 +1,76 @@
+"""Run configuration: defaults, TOML round trip, clear errors for bad values."""
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from bagbot.config import RUN_FORMAT_VERSION, RunConfig
+from plugins.errors import ConfigError
+
+
+def test_defaults_round_trip_through_toml(tmp_path):
+    """The resolved config written as TOML reads back equal."""
+    config = RunConfig().replace(
+        train={"learner_params": {"update_rule": "last"}, "seed": 5}
+    )
+    path = tmp_path / "run.toml"
+    path.write_text(config.to_toml())
+    assert RunConfig.load(path) == config
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    steps=st.integers(1, 10_000),
+    seed=st.integers(0, 2**40),
+    noise=st.floats(0.0, 10.0),
+    bag=st.sampled_from(["bag1", "bag2", "bag3"]),
+)
+def test_any_valid_config_round_trips(tmp_path_factory, steps, seed, noise, bag):
+    """Every valid combination survives TOML unchanged."""
+    config = RunConfig().replace(
+        train={"steps_per_state": steps, "seed": seed},
+        sim={"outcome_noise": noise, "bag": bag},
+    )
+    path = tmp_path_factory.mktemp("c") / "c.toml"
+    path.write_text(config.to_toml())
+    assert RunConfig.load(path) == config
+
+
+@pytest.mark.parametrize(
+    ("text", "key"),
+    [
+        ("[train]\nsteps_per_state = 0\n", "train.steps_per_state"),
+        ("[train]\nsteps_per_state = 2.5\n", "train.steps_per_state"),
+        ("[train]\nschedule = 'sometimes'\n", "train.schedule"),
+        ("[sim]\nplanning = 'maybe'\n", "sim.planning"),
+        ("[sim]\ndepth_noise_m = -1.0\n", "sim.depth_noise_m"),
+        ("[eval]\nattempts = 0\n", "eval.attempts"),
+        ("[timing]\ngripper_overhead_s = nan\n", "timing.gripper_overhead_s"),
+        ("[train]\nlearnr = 'pi-learning'\n", "train.learnr"),
+        ("colour = 'red'\n", "colour"),
+        ("format_version = 99\n", "format_version"),
+    ],
+)
+def test_bad_values_name_the_key(tmp_path, text, key):
+    """A bad value raises ConfigError naming the offending key."""
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(ConfigError) as info:
+        RunConfig.load(path)
+    assert info.value.key == key
+    assert key in str(info.value)
+
+
+def test_unreadable_and_invalid_files(tmp_path):
+    """A missing file or broken TOML is a ConfigError naming the file."""
+    with pytest.raises(ConfigError, match="cannot read"):
+        RunConfig.load(tmp_path / "nope.toml")
+    broken = tmp_path / "broken.toml"
+    broken.write_text("[train\n")
+    with pytest.raises(ConfigError, match="not valid TOML"):
+        RunConfig.load(broken)
+
+
+def test_format_version_is_current():
+    """A fresh config carries the current run format."""
+    assert RunConfig().to_dict()["format_version"] == RUN_FORMAT_VERSION

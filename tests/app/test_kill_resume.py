@@ -1,0 +1,117 @@
+"""SIGKILL training at random moments and resume: nothing lost, nothing duplicated, same learner."""
+
+import json
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from bagbot import runner
+from bagbot.config import RunConfig
+from bagbot.runlog import LOG_NAME, read_log
+
+
+def _records(run_dir: Path) -> list[dict]:
+    out = []
+    for r in read_log(run_dir / LOG_NAME).records:
+        r = dict(r)
+        r.pop("timings_ms", None)
+        out.append(r)
+    return out
+
+
+def _count(run_dir: Path) -> int:
+    try:
+        return len(read_log(run_dir / LOG_NAME).records)
+    except Exception:
+        return 0
+
+
+def _train_with_kills(
+    run_dir: Path, args: list[str], kills: int, rng: random.Random
+) -> int:
+    """Run `bagbot train`, SIGKILL it ``kills`` times at random moments, resume until done."""
+    env = {**os.environ, "BAGBOT_DISABLE_PLUGIN_AUTOLOAD": "1"}
+    base = [sys.executable, "-m", "bagbot.cli.main", "train", "--json"]
+    done_kills = 0
+    first = True
+    while True:
+        cmd = base + (
+            args + ["--run-dir", str(run_dir)] if first else ["--resume", str(run_dir)]
+        )
+        start = _count(run_dir)
+        proc = subprocess.Popen(
+            cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE
+        )
+        if done_kills < kills:
+            # Wait for at least one new record, then kill after a random delay:
+            # mid-step, mid-log-write or mid-checkpoint.
+            deadline = time.monotonic() + 60
+            while (
+                _count(run_dir) <= start
+                and proc.poll() is None
+                and time.monotonic() < deadline
+            ):
+                time.sleep(0.005)
+            time.sleep(rng.uniform(0.0, 0.004))
+            if proc.poll() is None:
+                proc.send_signal(signal.SIGKILL)
+                proc.wait()
+                done_kills += 1
+                first = False
+                continue
+        _, err = proc.communicate(timeout=120)
+        assert proc.returncode == 0, err.decode()[-2000:]
+        if not first or done_kills >= kills:
+            return done_kills
+        first = False
+
+
+def _check_against_uninterrupted(
+    tmp_path: Path, steps: int, seed: int, kills: int
+) -> None:
+    args = [
+        "--observer",
+        "oracle",
+        "--planning",
+        "skip",
+        "--steps-per-state",
+        str(steps),
+        "--seed",
+        str(seed),
+    ]
+    rng = random.Random(seed)
+    killed = tmp_path / "killed"
+    n = _train_with_kills(killed, args, kills, rng)
+    assert n == kills
+    config = RunConfig().replace(
+        sim={"observer": "oracle", "planning": "skip"},
+        train={"steps_per_state": steps, "seed": seed},
+    )
+    whole = runner.train(config, tmp_path / "whole")
+    got, want = _records(killed), _records(tmp_path / "whole")
+    assert [r["record"] for r in got] == list(
+        range(len(want))
+    )  # none lost or duplicated
+    assert [r.get("step") for r in got if r["counted"]] == list(range(4 * steps))
+    assert got == want
+    saved = json.loads((killed / "learner.json").read_text())
+    reference = json.loads((tmp_path / "whole" / "learner.json").read_text())
+    assert saved == reference
+    assert whole.finished()
+
+
+def test_twenty_kills_and_resumes_equal_the_uninterrupted_run(tmp_path):
+    """20 SIGKILLs at random moments; the final log and learner equal an uninterrupted run's."""
+    _check_against_uninterrupted(tmp_path, steps=12, seed=11, kills=20)
+
+
+@pytest.mark.slow
+def test_sixty_kills_and_resumes(tmp_path):
+    """60 SIGKILLs over a longer run (slow)."""
+    _check_against_uninterrupted(tmp_path, steps=25, seed=3, kills=60)
