@@ -16,8 +16,6 @@ partial :class:`~motion.drivers.base.ExecutionResult` as ``exc.execution``
 
 from __future__ import annotations
 
-import importlib
-import importlib.util
 import logging
 import threading
 import time
@@ -29,6 +27,7 @@ from numpy.typing import NDArray
 
 from motion.drivers.base import ExecutionResult, Gripper, JointState
 from motion.drivers.lbr_settings import LbrRos2Settings
+from motion.drivers.lbr_support import make_transport, recheck, scaled, stop_after_loss
 from motion.drivers.transport import (
     FOLLOW_JOINT_TRAJECTORY,
     JOINT_STATE,
@@ -54,51 +53,6 @@ from motion.plan import GripperCommand, Plan, Segment
 from motion.trajectory import Trajectory
 
 log = logging.getLogger(__name__)
-
-
-def make_transport(settings: LbrRos2Settings) -> RosTransport:
-    """The transport the settings ask for ("auto": rclpy when importable)."""
-    kind = settings.transport
-    if kind == "auto":
-        kind = "rclpy" if importlib.util.find_spec("rclpy") is not None else "rosbridge"
-    if kind == "rclpy":
-        from motion.drivers.rclpy_transport import RclpyTransport
-
-        return RclpyTransport()
-    from motion.drivers.rosbridge_transport import RosbridgeTransport
-
-    return RosbridgeTransport(settings.host, settings.port)
-
-
-def scaled(traj: Trajectory, speed_scale: float, max_rate_hz: float) -> Trajectory:
-    """The trajectory slowed by ``speed_scale`` and thinned to ``max_rate_hz`` points/s."""
-    s = float(speed_scale)
-    t = (traj.t - traj.t[0]) / s
-    keep = [0]
-    for k in range(1, t.size - 1):
-        if t[k] - t[keep[-1]] >= 1.0 / max_rate_hz - 1e-12:
-            keep.append(k)
-    if t.size > 1:
-        keep.append(t.size - 1)
-    idx = np.asarray(keep)
-    return Trajectory(
-        t=t[idx], q=traj.q[idx], qd=traj.qd[idx] * s, qdd=traj.qdd[idx] * s * s
-    )
-
-
-def recheck(plan: Plan, cell: Any = None) -> None:
-    """Re-run the independent plan check (``motion.check``) when it is importable.
-
-    Raises PlanCheckError listing the violations; ``cell`` is the
-    :class:`motion.cell.Cell` the plan was made for (None: the defaults).
-    """
-    if importlib.util.find_spec("motion.check") is None:
-        log.warning(
-            "motion.check is not importable; relying on the plan's checked flag"
-        )
-        return
-    check = importlib.import_module("motion.check")
-    check.assert_plan_safe(plan, cell=cell)
 
 
 class LbrRos2Driver:
@@ -466,38 +420,4 @@ class LbrRos2Driver:
 
     def _stop_after_loss(self, goal_id: str) -> str:
         """After a dropped connection, reconnect once and cancel the goal."""
-        s = self.settings
-        if not s.reconnect_to_stop:
-            return "no reconnect attempted (reconnect_to_stop is off)"
-        try:
-            transport = self._make_transport(s)
-            transport.connect(s.connect_timeout_s)
-        except DriverError as exc:
-            log.error("could not reconnect to cancel goal %s: %s", goal_id, exc)
-            return "could not reconnect to cancel the goal: the controller finishes the checked trajectory and holds"
-        try:
-            transport.cancel_goal(s.action_name, goal_id)
-            still = self._wait_still_on(transport)
-        finally:
-            transport.close()
-        return "reconnected and cancelled the goal" + (
-            "; arm still" if still else "; arm stillness not confirmed"
-        )
-
-    def _wait_still_on(self, transport: RosTransport) -> bool:
-        s = self.settings
-        seen: list[tuple[float, NDArray[np.float64]]] = []
-        transport.subscribe(
-            s.joint_states_topic,
-            JOINT_STATE,
-            lambda m: seen.append(
-                (time.monotonic(), np.asarray(m.get("position", ()), dtype=float))
-            ),
-        )
-        deadline = time.monotonic() + s.cancel_timeout_s
-        while time.monotonic() < deadline:
-            time.sleep(s.poll_period_s)
-            recent = [q for t, q in seen if t > time.monotonic() - 0.1]
-            if len(recent) >= 3 and np.max(np.ptp(np.stack(recent), axis=0)) < 1e-6:
-                return True
-        return False
+        return stop_after_loss(self.settings, self._make_transport, goal_id)
