@@ -42,7 +42,7 @@ def _train_with_kills(
     first = True
     while True:
         cmd = base + (
-            args + ["--run-dir", str(run_dir)] if first else ["--resume", str(run_dir)]
+            [*args, "--run-dir", str(run_dir)] if first else ["--resume", str(run_dir)]
         )
         start = _count(run_dir)
         proc = subprocess.Popen(

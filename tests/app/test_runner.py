@@ -105,7 +105,7 @@ def test_clear_errors_and_nothing_overwritten(tmp_path, quick_config):
     with pytest.raises(StateFileError, match="not a run directory"):
         runner.resume(tmp_path / "nowhere")
     (tmp_path / "other").mkdir()
-    with pytest.raises(StateFileError, match="meta.json"):
+    with pytest.raises(StateFileError, match=r"meta\.json"):
         runner.resume(tmp_path / "other")
 
 
