@@ -36,21 +36,38 @@ def target_stream(n: int, seed: int = 0) -> list[np.ndarray]:
     return out[:n]
 
 
-def bench_ticks(model: RobotModel, name: str, targets: list[np.ndarray]) -> np.ndarray:
-    """Per-tick wall time (s) of backend ``name`` on ``targets`` (contact phase every other hold)."""
-    ctrl = make_controller(name, model, settings=ControllerSettings(dt_s=0.01))
-    ctrl.reset(model.home_q)
-    for t in targets[:200]:  # warm-up
-        ctrl.step(t)
-    ctrl.reset(model.home_q)
-    times = np.empty(len(targets))
-    clock = time.perf_counter
+def bench_ticks(
+    model: RobotModel, names: tuple[str, ...], targets: list[np.ndarray]
+) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Per-tick (wall, CPU) times in s of each backend, interleaved tick by tick.
+
+    Every backend steps on the same target, one after the other, so machine load
+    hits them alike; the contact phase is on every other hold. CPU time (the
+    thread's own clock) leaves out preemption by other processes.
+    """
+    ctrls = {
+        n: make_controller(n, model, settings=ControllerSettings(dt_s=0.01))
+        for n in names
+    }
+    for ctrl in ctrls.values():
+        ctrl.reset(model.home_q)
+        for t in targets[:200]:  # warm-up
+            ctrl.step(t)
+        ctrl.reset(model.home_q)
+    wall = {n: np.empty(len(targets)) for n in names}
+    cpu = {n: np.empty(len(targets)) for n in names}
+    clock, cpu_clock = time.perf_counter, time.thread_time
     for k, t in enumerate(targets):
         contact = (k // 40) % 2 == 1
-        t0 = clock()
-        ctrl.step(t, contact)
-        times[k] = clock() - t0
-    return times
+        for n, ctrl in ctrls.items():
+            c0 = cpu_clock()
+            t0 = clock()
+            ctrl.step(t, contact)
+            t1 = clock()
+            c1 = cpu_clock()
+            wall[n][k] = t1 - t0
+            cpu[n][k] = c1 - c0
+    return {n: (wall[n], cpu[n]) for n in names}
 
 
 def bench_segments(model: RobotModel, n: int) -> tuple[np.ndarray, np.ndarray, int]:
@@ -120,8 +137,8 @@ def main() -> None:
     args = ap.parse_args()
     model = RobotModel.load()
     targets = target_stream(args.ticks)
-    t_osqp = bench_ticks(model, "osqp", targets)
-    t_placo = bench_ticks(model, "placo", targets)
+    ticks = bench_ticks(model, ("osqp", "placo"), targets)
+    (t_osqp, c_osqp), (t_placo, c_placo) = ticks["osqp"], ticks["placo"]
     servo_t, topp_t, m = bench_segments(model, args.segments)
     plans = bench_plans(model, args.plans)
     rows = [
@@ -129,19 +146,31 @@ def main() -> None:
             "controller tick osqp",
             us(np.median(t_osqp)),
             us(np.percentile(t_osqp, 99)),
-            "target <= 60 / 150 us",
+            "wall; target <= 60 / 150 us",
         ),
         (
             "controller tick placo",
             us(np.median(t_placo)),
             us(np.percentile(t_placo, 99)),
-            "same target stream",
+            "wall; same target stream",
         ),
         (
             "ratio osqp / placo",
             f"{np.median(t_osqp) / np.median(t_placo):9.2f} x ",
             f"{np.percentile(t_osqp, 99) / np.percentile(t_placo, 99):9.2f} x ",
-            "median, p99",
+            "wall",
+        ),
+        (
+            "tick osqp, CPU time",
+            us(np.median(c_osqp)),
+            us(np.percentile(c_osqp, 99)),
+            "no preemption",
+        ),
+        (
+            "tick placo, CPU time",
+            us(np.median(c_placo)),
+            us(np.percentile(c_placo, 99)),
+            "no preemption",
         ),
         (
             "servo one segment (osqp)",
