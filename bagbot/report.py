@@ -45,6 +45,11 @@ def _paper_key(label: str) -> str:
     return label if label.startswith("Ours") else ""
 
 
+def _paper_only(summary: dict[str, Any], paper: dict[str, Any]) -> list[str]:
+    """The paper's rows this run did not simulate (shown with "-" for the sim)."""
+    return [name for name in paper if name not in summary["rows"]]
+
+
 def table2(summary: dict[str, Any]) -> str:
     """Table 2: total reward, training (robot) time, total training steps."""
     rows = []
@@ -59,7 +64,7 @@ def table2(summary: dict[str, Any]) -> str:
                 f"{r['training_steps']:.0f}" + (f" ({paper[2]})" if paper else ""),
             ]
         )
-    for name in ("DQN", "A2C"):
+    for name in _paper_only(summary, PAPER_TABLE2):
         p = PAPER_TABLE2[name]
         rows.append([name, f"- ({p[0]})", f"- ({p[1]} min)", f"- ({p[2]})"])
     return _table(
@@ -79,7 +84,7 @@ def table3(summary: dict[str, Any]) -> str:
             for k, v in enumerate(r["reward_per_step"])
         ]
         rows.append([label, *cells])
-    for name in ("DQN", "A2C"):
+    for name in _paper_only(summary, PAPER_TABLE3):
         rows.append([name, *(f"- ({v})" for v in PAPER_TABLE3[name])])
     return _table(
         "Table 3. Reward per step during training (sim, paper in brackets)",
@@ -111,7 +116,7 @@ def table4(summary: dict[str, Any]) -> str:
                 *(s + (f" ({paper[i]})" if paper else "") for i, s in enumerate(sim)),
             ]
         )
-    for name in ("DQN", "A2C"):
+    for name in _paper_only(summary, PAPER_TABLE4):
         rows.append([name, *(f"- ({v})" for v in PAPER_TABLE4[name])])
     return _table(
         'Table 4. Success /10 after training, "bag 1" (sim mean over seeds, paper in brackets)',

@@ -1,0 +1,167 @@
+"""The train / evaluate / experiment / demo commands on the sim world."""
+
+import json
+
+from bagbot.cli.main import main
+
+QUICK = ["--observer", "oracle", "--planning", "skip"]
+
+
+def test_train_then_evaluate_json(tmp_path, capsys):
+    """`bagbot train --json` trains and reports; `bagbot evaluate RUN_DIR --json` evaluates it."""
+    run_dir = tmp_path / "run"
+    assert (
+        main(
+            [
+                "train",
+                *QUICK,
+                "--steps-per-state",
+                "3",
+                "--seed",
+                "2",
+                "--run-dir",
+                str(run_dir),
+                "--json",
+            ]
+        )
+        == 0
+    )
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["steps"] == 12 and summary["finished"]
+    assert summary["robot_time_s"] > 0
+    assert main(["evaluate", str(run_dir), "--attempts", "2", "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["attempts"] == 2 and set(result["per_step"]) == {"1", "2", "3", "4"}
+
+
+def test_train_reads_a_toml_config(tmp_path, capsys):
+    """--config sets what the flags set; flags override it."""
+    config = tmp_path / "run.toml"
+    config.write_text(
+        '[train]\nsteps_per_state = 2\nseed = 4\n[sim]\nobserver = "oracle"\nplanning = "skip"\n'
+    )
+    assert (
+        main(
+            [
+                "train",
+                "--config",
+                str(config),
+                "--seed",
+                "5",
+                "--run-dir",
+                str(tmp_path / "r"),
+                "--json",
+            ]
+        )
+        == 0
+    )
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["steps"] == 8 and summary["seed"] == 5
+
+
+def test_train_human_readable_output(tmp_path, capsys):
+    """Without --json, train prints the per-state table and the robot-time estimate."""
+    assert (
+        main(
+            [
+                "train",
+                *QUICK,
+                "--steps-per-state",
+                "2",
+                "--run-dir",
+                str(tmp_path / "r"),
+            ]
+        )
+        == 0
+    )
+    out = capsys.readouterr().out
+    assert "mean reward" in out and "paper: 173 min for 400 steps" in out
+
+
+def test_bad_input_exits_2(tmp_path, capsys):
+    """Bad values, a missing checkpoint, an unknown learner: one line, exit code 2."""
+    assert (
+        main(
+            [
+                "train",
+                *QUICK,
+                "--steps-per-state",
+                "0",
+                "--run-dir",
+                str(tmp_path / "a"),
+            ]
+        )
+        == 2
+    )
+    assert "steps_per_state" in capsys.readouterr().err
+    assert main(["train", "--resume", str(tmp_path / "missing")]) == 2
+    assert "not a run directory" in capsys.readouterr().err
+    assert (
+        main(["train", *QUICK, "--learner", "nope", "--run-dir", str(tmp_path / "b")])
+        == 2
+    )
+    assert "unknown learner" in capsys.readouterr().err
+    assert main(["evaluate", str(tmp_path / "a")]) == 2
+
+
+def test_experiment_paper_quick(tmp_path, capsys):
+    """A one-seed, two-row matrix prints Tables 2-5 with the paper's figures and writes Fig. 6."""
+    out_dir = tmp_path / "paper"
+    argv = [
+        "experiment",
+        "paper",
+        *QUICK,
+        "--seeds",
+        "1",
+        "--budgets",
+        "3",
+        "--attempts",
+        "2",
+        "--learners",
+        "pi-learning,ucb1",
+        "--bags",
+        "bag1,bag2",
+        "--out",
+        str(out_dir),
+    ]
+    assert main(argv) == 0
+    text = capsys.readouterr().out
+    for needle in (
+        "Table 2",
+        "Table 3",
+        "Table 4",
+        "Table 5",
+        "Ours (3)",
+        "UCB1 (3)",
+        "(1.9608)",
+        "Bag 2",
+        "173 min",
+    ):
+        assert needle in text
+    summary = json.loads((out_dir / "summary.json").read_text())
+    assert set(summary["rows"]) == {"Ours (3)", "UCB1 (3)"}
+    assert (out_dir / "fig6_learning_curves.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_demo_quick_json(tmp_path, capsys):
+    """`bagbot demo` with a tiny budget and skip planning runs and writes its outputs."""
+    assert (
+        main(
+            [
+                "demo",
+                "--budgets",
+                "2",
+                "--planning",
+                "skip",
+                "--jobs",
+                "1",
+                "--out",
+                str(tmp_path),
+                "--json",
+            ]
+        )
+        == 0
+    )
+    data = json.loads(capsys.readouterr().out)
+    assert {"Ours (2)", "Q-learning (2)"} == set(data["rows"])
+    assert set(data["bags"]) == {"bag1", "bag2", "bag3"}
