@@ -124,3 +124,18 @@ def test_reach_check_matches_the_arm() -> None:
     assert robot.arm_reach_m == pytest.approx(0.82, abs=1e-9)
     assert robot.wrist_to_tcp_m == pytest.approx(0.326, abs=1e-9)
     assert robot.shoulder_m == pytest.approx([0.0, 0.0, 0.36], abs=1e-12)
+
+
+def test_pose_goal_and_explicit_start(robot: RobotModel, ctrl) -> None:
+    """A (4, 4) goal sets the yaw too; the four-argument form starts the line where told."""
+    from motion.controller import down_rotation
+
+    above = servo_line(ctrl, robot.home_q, np.array([0.5, 0.0, 0.25]))
+    goal = np.eye(4)
+    goal[:3, :3] = down_rotation(0.5)
+    goal[:3, 3] = [0.55, 0.1, 0.2]
+    path = servo_line(ctrl, above.q_end, robot.tcp_pose(above.q_end), goal)
+    end = robot.tcp_pose(path.q_end)
+    assert end[:3, 3] == pytest.approx(goal[:3, 3], abs=1e-3)
+    assert end[:3, :3] == pytest.approx(goal[:3, :3], abs=1e-2)
+    assert path.final_angle_error_rad < 0.01
