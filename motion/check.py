@@ -238,6 +238,7 @@ class PlanChecker:
         speed_scale: float | None = None,
         accel_scale: float | None = None,
         time_offset_s: float = 0.0,
+        crosscheck: Sequence[int] | None = None,
     ) -> list[Violation]:
         """Check one sampled trajectory; returns the violations (worst per kind and body).
 
@@ -252,6 +253,8 @@ class PlanChecker:
             speed_scale: Scaling of the velocity limits (default: the cell's).
             accel_scale: Scaling of the acceleration limits (default: the cell's).
             time_offset_s: Added to reported times.
+            crosscheck: Sample indices where the batched FK is compared with
+                pinocchio's (default: the first and the last).
         """
         t = np.asarray(t, dtype=float)
         arrays = [np.asarray(a, dtype=float) for a in (q, qd, qdd)]
@@ -438,11 +441,14 @@ class PlanChecker:
                 time_offset_s,
             )
 
-        # The batched FK must agree with pinocchio's (first and last sample).
-        for k in {0, n - 1}:
+        # The batched FK must agree with pinocchio's.
+        idx = sorted({0, n - 1} if crosscheck is None else {int(i) for i in crosscheck})
+        batched_c, batched_t = self.points(q[idx])
+        for row, k in enumerate(idx):
             pc, pt = self.pinocchio_points(q[k])
-            bc, bt = self.points(q[k : k + 1])
-            err = max(np.max(np.abs(pc - bc[0])), np.max(np.abs(pt - bt[0])))
+            err = max(
+                np.max(np.abs(pc - batched_c[row])), np.max(np.abs(pt - batched_t[row]))
+            )
             if err > self.tol.fk_crosscheck_m:
                 out.append(
                     Violation(
@@ -564,19 +570,21 @@ class PlanChecker:
                             f"{seg.name} {end}",
                         )
                     )
-            out += self.check_arrays(
-                tr.t,
-                tr.q,
-                tr.qd,
-                tr.qdd,
-                bool(seg.contact),
-                k,
-                speed_scale,
-                accel_scale,
-                offset - tr.t[0],
-            )
             offset += tr.duration
             prev_end = tr.q[-1]
+        # one pass over the whole plan on one clock (cheaper than per segment)
+        arrays, ends = _concatenate(plan)
+        out += self.check_arrays(
+            arrays["t"],
+            arrays["q"],
+            arrays["qd"],
+            arrays["qdd"],
+            arrays["contact"],
+            arrays["segment"],
+            speed_scale,
+            accel_scale,
+            crosscheck=[0, *ends],
+        )
         return out
 
 
@@ -650,19 +658,17 @@ def check_arrays(
     )
 
 
-def plan_arrays(plan: Plan, checker: PlanChecker | None = None) -> dict[str, NDArray]:
-    """A plan as one sampled trajectory, the format ``check_arrays`` re-checks.
+def _concatenate(plan: Plan) -> tuple[dict[str, NDArray], list[int]]:
+    """The segments on one clock, and the index of each segment's last sample.
 
-    Segments are concatenated on one clock (a later segment's first sample,
-    equal to the previous one's last, is dropped). Keys: ``t`` (N,) s, ``q``,
-    ``qd``, ``qdd`` (N, 7), ``tcp`` (N, 3) m base frame, ``contact`` (N,) bool,
-    ``segment`` (N,) int.
+    A later segment's first sample, equal to the previous one's last, is dropped.
     """
-    checker = checker if checker is not None else checker_for()
     parts: dict[str, list[NDArray]] = {
         k: [] for k in ("t", "q", "qd", "qdd", "contact", "segment")
     }
     offset = 0.0
+    ends: list[int] = []
+    count = 0
     for k, seg in enumerate(plan.segments):
         tr = seg.trajectory
         sl = slice(1, None) if k > 0 else slice(None)
@@ -672,7 +678,21 @@ def plan_arrays(plan: Plan, checker: PlanChecker | None = None) -> dict[str, NDA
             parts[name].append(getattr(tr, name)[sl])
         parts["contact"].append(np.full(t.size, bool(seg.contact)))
         parts["segment"].append(np.full(t.size, k, dtype=int))
+        count += t.size
+        ends.append(count - 1)
         offset += tr.duration
-    out = {k: np.concatenate(v) for k, v in parts.items()}
+    return {k: np.concatenate(v) for k, v in parts.items()}, ends
+
+
+def plan_arrays(plan: Plan, checker: PlanChecker | None = None) -> dict[str, NDArray]:
+    """A plan as one sampled trajectory, the format ``check_arrays`` re-checks.
+
+    Segments are concatenated on one clock (a later segment's first sample,
+    equal to the previous one's last, is dropped). Keys: ``t`` (N,) s, ``q``,
+    ``qd``, ``qdd`` (N, 7), ``tcp`` (N, 3) m base frame, ``contact`` (N,) bool,
+    ``segment`` (N,) int.
+    """
+    checker = checker if checker is not None else checker_for()
+    out, _ = _concatenate(plan)
     out["tcp"] = checker.points(out["q"])[1]
     return out
