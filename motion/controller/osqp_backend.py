@@ -112,9 +112,12 @@ class OsqpController(CartesianController):
         # extension object underneath takes the same arrays directly
         self._ext = self._solver._solver
         ext_mod = self._solver.ext
+        # an iterate cut short by max_iter is still used if it passes the row check
+        # below (safety is checked, not assumed); infeasibility is never used
         self._ok_status = (
             ext_mod.osqp_status_type.OSQP_SOLVED,
             ext_mod.osqp_status_type.OSQP_SOLVED_INACCURATE,
+            ext_mod.osqp_status_type.OSQP_MAX_ITER_REACHED,
         )
 
     def reset(self, q: NDArray) -> None:
@@ -164,7 +167,9 @@ class OsqpController(CartesianController):
             dq = np.clip(ext.solution.x, lo, hi)
             worst = float((jz @ dq - rhs).min())
             ok = worst >= -ROW_TOLERANCE and bool(np.isfinite(worst))
-            status = "solved" if ok else f"sphere row violated by {-worst:.3g} m"
+            status = (
+                str(info.status) if ok else f"sphere row violated by {-worst:.3g} m"
+            )
         else:
             status = str(info.status)
         if not ok:
