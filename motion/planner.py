@@ -138,7 +138,7 @@ class Planner:
         ctrl_settings = controller_settings or servo_settings(
             clearance_buffer_m=PLAN_CLEARANCE_BUFFER_M
         )
-        self.controller = make_controller(
+        self._controller_args = (
             backend,
             self.model,
             cell.with_overrides(
@@ -146,6 +146,7 @@ class Planner:
             ),
             ctrl_settings,
         )
+        self.controller = make_controller(*self._controller_args)
         self.path_settings = path_settings or PathSettings()
         self.start_q = self._check_q(
             "start_q", self.model.home_q if start_q is None else start_q
@@ -365,6 +366,9 @@ class Planner:
         q0: NDArray,
         targets: dict[str, Vec3],
     ) -> Plan:
+        # a fresh controller per plan (about 1 ms for osqp): solver state such as
+        # osqp's adapted rho would otherwise make the same request plan differently
+        self.controller = make_controller(*self._controller_args)
         segments: list[Segment] = []
         events: list[GripperEvent] = []
         q = q0.copy()

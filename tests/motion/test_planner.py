@@ -228,3 +228,21 @@ def test_plan_summary_is_valid_json(planner: Planner) -> None:
     text = json.dumps(plan.summary(), allow_nan=False)
     assert plan.targets_m["to"] == pytest.approx((0.55, 0.0, 0.3), abs=1e-9)
     assert "lift.lift" in text
+
+
+def test_the_same_request_gives_the_same_plan(planner: Planner) -> None:
+    """Planning is deterministic: repeated requests give identical trajectories."""
+    req = {
+        "primary": "grasp",
+        "at_m": (0.55, 0.1, 0.02),
+        "height_m": 0.3,
+        "complementary": "lift",
+    }
+    a = planner.plan_primitive(**req)
+    planner.plan_primitive(
+        "pick", (0.5, 0.2, 0.05), to_m=(0.6, -0.1, 0.02), complementary="place"
+    )
+    b = planner.plan_primitive(**req)
+    assert len(a.segments) == len(b.segments)
+    for sa, sb in zip(a.segments, b.segments, strict=True):
+        assert np.array_equal(sa.trajectory.q, sb.trajectory.q)
