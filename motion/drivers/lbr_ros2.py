@@ -336,15 +336,17 @@ class LbrRos2Driver:
                     result.max_tracking_error_rad, dog.worst_tracking_error_rad
                 )
                 if fault is not None:
-                    self._cancel_and_wait(goal_id, outcome)
+                    fault.stop_confirmed = self._cancel_and_wait(goal_id, outcome)  # type: ignore[attr-defined]
                     raise fault
                 if now - sent > limit_s:
-                    self._cancel_and_wait(goal_id, outcome)
-                    raise GoalTimeoutError(
+                    confirmed = self._cancel_and_wait(goal_id, outcome)
+                    timeout = GoalTimeoutError(
                         f"trajectory result of segment {seg.name!r}",
                         now - sent,
                         limit_s,
                     )
+                    timeout.stop_confirmed = confirmed  # type: ignore[attr-defined]
+                    raise timeout
         except KeyboardInterrupt:
             log.warning("interrupted: cancelling goal %s and stopping the arm", goal_id)
             self._cancel_and_wait(goal_id, outcome)
@@ -384,7 +386,10 @@ class LbrRos2Driver:
             self._transport.cancel_goal(self.settings.action_name, goal_id)
 
     def _cancel_and_wait(self, goal_id: str, outcome: list[GoalOutcome]) -> bool:
-        """Cancel; wait until the result says so and the arm is still. True when confirmed."""
+        """Cancel; wait until the result says so and the arm is still. True when confirmed.
+
+        The watchdog's errors carry this as ``stop_confirmed``.
+        """
         s = self.settings
         if self._transport is None:
             return False

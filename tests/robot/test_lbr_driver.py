@@ -235,12 +235,14 @@ def test_fault_stale_joint_states(rosbridge):
     server = rosbridge(faults=Faults(stale_after_s=0.15))
     driver = driver_for(server)
     try:
-        with pytest.raises(WatchdogError, match="joint states stale"):
+        with pytest.raises(WatchdogError, match="joint states stale") as info:
             driver.execute(small_plan(duration_s=1.0))
     finally:
         driver.close()
     assert_stopped(server, cancelled=True)
     assert len(server.record.goals) == 1
+    # no joint states to judge by: the canceled result is the confirmation
+    assert info.value.stop_confirmed is True
 
 
 def test_fault_slow_feedback(rosbridge):
@@ -264,7 +266,7 @@ def test_fault_tracking_error(rosbridge):
             driver.execute(small_plan(duration_s=1.0))
     finally:
         driver.close()
-    assert info.value.value > 0.05
+    assert info.value.value > 0.05 and info.value.stop_confirmed is True
     assert_stopped(server, cancelled=True)
 
 

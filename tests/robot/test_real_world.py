@@ -147,6 +147,29 @@ def test_connection_lost_is_a_failed_step(
     assert arm.wait_arm_still()
 
 
+def test_gripper_fault_mid_plan_stops_between_segments(rosbridge, cell_file, color_png):
+    """An overcurrent while closing after segment 0: GripperError, the second segment never sent."""
+    from robotiq_sim import GripperFaults
+
+    from motion.errors import GripperError
+
+    arm = rosbridge()
+    grip = RobotiqModbusServer(
+        SimulatedRobotiq("3f", faults=GripperFaults(fault_while_moving=0x0E))
+    ).start()
+    try:
+        world = world_for(arm, grip, cell_file, color_png, yes=True)
+        try:
+            with pytest.raises(GripperError, match="overcurrent") as info:
+                world.execute(small_plan())
+        finally:
+            world.close()
+    finally:
+        grip.stop()
+    assert len(arm.record.goals) == 1 and info.value.execution.success is False
+    assert arm.wait_arm_still()
+
+
 def test_arm_away_from_home_is_refused_at_reset(
     rosbridge, gripper_server, cell_file, color_png
 ):
