@@ -32,10 +32,6 @@ log = logging.getLogger(__name__)
 ROW_TIGHTENING_M = 3e-5
 #: Post-solve acceptance tolerance of the sphere rows (on the untightened bound).
 ROW_TOLERANCE = 1e-6
-#: The cost is multiplied by this before OSQP sees it: eps_abs applies to the dual
-#: residual too, and the task terms are ~1e-4 per tick, so unscaled they would be
-#: solved only loosely in the weakly weighted (posture, orientation) directions.
-COST_SCALE = 1.0
 OSQP_SETTINGS = {
     "verbose": False,
     "eps_abs": 1e-5,
@@ -106,7 +102,6 @@ class OsqpController(CartesianController):
             **OSQP_SETTINGS,
         )
         self._posture_c = np.zeros(n)
-        self._cost_scale = COST_SCALE
         self._p_take = self._p_rows * n + self._p_cols
         # the wrapper's update()/solve() cost ~20 us of Python per tick; the
         # extension object underneath takes the same arrays directly
@@ -140,9 +135,6 @@ class OsqpController(CartesianController):
         c = self._posture_c
         np.multiply(self.posture_q - q, -s.posture_weight * s.posture_gain, out=c)
         c -= v @ jw
-        if self._cost_scale != 1.0:
-            p_mat *= self._cost_scale
-            c *= self._cost_scale
         lo, hi = self.step_bounds(q)
         rhs = self.damper_rhs(kin, contact)
         jz = kin.sphere_jz
