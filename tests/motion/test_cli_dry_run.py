@@ -137,3 +137,10 @@ def test_broken_cell_file_exits_2(tmp_path, capsys) -> None:
     bad.write_text("[cell]\ntable_hight = 0.1\n")
     assert main([*GRASP, "--cell", str(bad)]) == 2
     assert "table_hight" in capsys.readouterr().err
+
+
+def test_unreachable_target_reports_infeasible_exit_1(capsys) -> None:
+    """A point in the box but out of the arm's reach: feasible false, the reason, exit 1."""
+    assert main(["dry-run", "grasp", "--at", "0.85,0.45,0.02", "--json"]) == 1
+    report = json.loads(capsys.readouterr().out)
+    assert report["feasible"] is False and "unreachable" in report["reason"]
