@@ -2,6 +2,8 @@
 
 import json
 
+import pytest
+
 from bagbot.cli.main import main
 
 QUICK = ["--observer", "oracle", "--planning", "skip"]
@@ -165,3 +167,21 @@ def test_demo_quick_json(tmp_path, capsys):
     data = json.loads(capsys.readouterr().out)
     assert {"Ours (2)", "Q-learning (2)"} == set(data["rows"])
     assert set(data["bags"]) == {"bag1", "bag2", "bag3"}
+
+
+@pytest.mark.slow
+def test_the_readme_demo(tmp_path, capsys):
+    """`bagbot demo` as the README runs it (full loop): Tables 2-5 and the figure."""
+    assert main(["demo", "--out", str(tmp_path)]) == 0
+    text = capsys.readouterr().out
+    for needle in (
+        "Table 2",
+        "Table 3",
+        "Table 4",
+        "Table 5",
+        "Ours (50)",
+        "Q-learning (50)",
+        "173 min",
+    ):
+        assert needle in text
+    assert (tmp_path / "fig6_learning_curves.png").exists()

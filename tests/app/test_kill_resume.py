@@ -115,3 +115,24 @@ def test_twenty_kills_and_resumes_equal_the_uninterrupted_run(tmp_path):
 def test_sixty_kills_and_resumes(tmp_path):
     """60 SIGKILLs over a longer run (slow)."""
     _check_against_uninterrupted(tmp_path, steps=25, seed=3, kills=60)
+
+
+@pytest.mark.slow
+def test_kills_on_the_full_loop(tmp_path):
+    """Kill and resume with rendering, perception, planning and the dry-run arm (slow)."""
+    args = ["--steps-per-state", "3", "--seed", "2"]
+    killed = tmp_path / "killed"
+    assert _train_with_kills(killed, args, 4, random.Random(2)) == 4
+    whole = runner.train(
+        RunConfig().replace(train={"steps_per_state": 3, "seed": 2}), tmp_path / "whole"
+    )
+    got, want = _records(killed), _records(tmp_path / "whole")
+    assert [r["record"] for r in got] == list(range(len(want)))
+    assert [r.get("step") for r in got if r["counted"]] == list(range(12))
+    assert [r["action"]["index"] for r in got if "action" in r] == [
+        r["action"]["index"] for r in want if "action" in r
+    ]
+    assert json.loads((killed / "learner.json").read_text()) == json.loads(
+        (tmp_path / "whole" / "learner.json").read_text()
+    )
+    assert whole.finished()
