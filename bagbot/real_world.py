@@ -291,6 +291,7 @@ def make_real_world(
     yes: bool = False,
     confirm: Confirm | None = None,
     camera_options: Mapping[str, Any] | None = None,
+    camera_source: Any = None,
     allow_uncalibrated: bool = False,
     plugins: Any = None,
     connect: bool = True,
@@ -299,6 +300,8 @@ def make_real_world(
 
     Options not given here are read from ``config.real`` when the run config
     has such a mapping. ``gripper=None`` (or "none") runs without a gripper.
+    ``camera_source`` hands over a camera object instead of a registry name
+    (e.g. a RealSenseCamera over an ``rs.software_device``).
     """
     from bagbot.registry import default_plugins
     from motion.model import RobotModel
@@ -345,7 +348,9 @@ def make_real_world(
         if gripper_port is not None:
             gripper_opts["port"] = gripper_port
         hand = plugins.grippers.create(gripper, **gripper_opts)
-    source = plugins.cameras.create(camera, **dict(camera_options or {}))
+    source = camera_source or plugins.cameras.create(
+        camera, **dict(camera_options or {})
+    )
     profile = load_profile(bag)
     world = RealWorld(
         source,

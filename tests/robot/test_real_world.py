@@ -199,3 +199,50 @@ def test_unplugged_camera_fails_before_motion(rosbridge, gripper_server, cell_fi
             plugins=load(autoload=False),
         )
     assert arm.record.connections == 0 and not gripper_server.gripper.writes
+
+
+def test_real_world_with_a_realsense_software_device(
+    rosbridge, gripper_server, cell_file
+):
+    """The RealSense source on an rs.software_device: observe() gives aligned depth in metres."""
+    pytest.importorskip("pyrealsense2")
+    from realsense_rig import SoftwareCameraRig
+
+    from perception.cameras.realsense import RealSenseCamera
+
+    rig = SoftwareCameraRig()
+    arm = rosbridge()
+    try:
+        world = make_real_world(
+            camera_source=RealSenseCamera.from_software_device(
+                rig.device, rig.syncer, timeout_ms=300
+            ),
+            host="127.0.0.1",
+            port=arm.port,
+            gripper="robotiq",
+            gripper_port=f"tcp://127.0.0.1:{gripper_server.port}",
+            cell_config=cell_file,
+            plugins=load(autoload=False),
+            yes=True,
+        )
+        try:
+            frame = None
+            for _ in range(5):  # the syncer may need a pair or two before it emits
+                rig.push(
+                    np.full((48, 64), 1170, np.uint16),
+                    np.full((48, 64, 3), 90, np.uint8),
+                )
+                try:
+                    frame = world.observe()
+                    break
+                except CameraError:
+                    continue
+        finally:
+            world.close()
+    finally:
+        rig.close()
+    assert frame is not None and frame.depth_m is not None
+    assert float(np.median(frame.depth_m[frame.depth_m > 0])) == pytest.approx(
+        1.17, abs=1e-3
+    )
+    assert frame.intrinsics.width == 64
