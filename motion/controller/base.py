@@ -34,6 +34,10 @@ from motion.cell import Cell
 from motion.model import Kinematics, RobotModel
 from plugins.errors import InvalidValueError
 
+#: A step is re-checked with the true FK when a sphere is this close to its floor, m.
+VERIFY_BELOW_M = 0.10
+#: Halvings of a step that fails the FK check before it is dropped.
+VERIFY_HALVINGS = 6
 #: World direction the tool axis (TCP z) points to in "down" mode.
 DOWN = np.array([0.0, 0.0, -1.0])
 
@@ -261,6 +265,35 @@ class CartesianController(ABC):
         if dmin < 0.0:  # rise out of a violation, but not faster than the TCP may move
             np.minimum(rhs, self._push_cap, out=rhs)
         return rhs
+
+    def verify_step(
+        self, q: NDArray, dq: NDArray, contact: bool
+    ) -> NDArray[np.float64]:
+        """``dq``, shortened until the true FK of ``q + dq`` keeps every sphere safe.
+
+        The sphere rows are linear in dq; a long step along a curved path can dip a
+        sphere below its floor by the second-order term (millimetres at the coarse
+        servo ticks). When any sphere is within ``VERIFY_BELOW_M`` of its floor,
+        the new configuration's sphere centres are recomputed and the step is
+        halved (up to ``VERIFY_HALVINGS`` times, then dropped) until every sphere
+        stays above table + margin + half the buffer, or, for a configuration that
+        already sits below (leaving the contact phase), until none sinks deeper.
+        """
+        if self.info.min_clearance_m > VERIFY_BELOW_M:
+            return dq
+        model = self.model
+        floor = self.z_floor_contact if contact else self.z_floor_free
+        floor = floor - 0.5 * self.settings.clearance_buffer_m
+        pin.forwardKinematics(model.model, model.data, q)
+        need = min(0.0, float((model._centers()[:, 2] - floor).min()))
+        for _ in range(VERIFY_HALVINGS):
+            pin.forwardKinematics(model.model, model.data, q + dq)
+            if float((model._centers()[:, 2] - floor).min()) >= need:
+                return dq
+            dq = 0.5 * dq
+        self.info.ok = False
+        self.info.status = "step shortened to nothing by the FK check"
+        return np.zeros_like(dq)
 
     def describe(self) -> dict[str, Any]:
         """Name and settings, JSON-ready."""

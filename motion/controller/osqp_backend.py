@@ -170,5 +170,7 @@ class OsqpController(CartesianController):
             dq = np.zeros(n)
         si = self.info
         si.ok, si.status, si.iterations = ok, status, int(info.iter)
+        if ok:
+            dq = self.verify_step(q, dq, contact)
         self.q = q + dq
         return dq

@@ -151,5 +151,7 @@ class PlacoController(CartesianController):
             log.debug("placo tick failed: %s", exc)
             dq, ok, status = np.zeros(self.model.n_joints), False, f"placo: {exc}"
         self.info = StepInfo(ok, status, 0, self.info.min_clearance_m)
+        if ok:
+            dq = self.verify_step(q, dq, contact)
         self.q = q + dq
         return dq
