@@ -35,6 +35,9 @@ from motion.model import Kinematics, RobotModel
 from plugins.errors import InvalidValueError
 
 #: A step is re-checked with the true FK when a sphere is this close to its floor, m.
+#: Farther up, the damper lets a sphere close at most half its clearance (>= 5 cm)
+#: per tick, more than the second-order term of the largest servo step
+#: (0.5 |dq|^2 * 1.3 m arm, |dq| <= 0.26 rad: about 4.4 cm).
 VERIFY_BELOW_M = 0.10
 #: Halvings of a step that fails the FK check before it is dropped.
 VERIFY_HALVINGS = 6
@@ -282,10 +285,10 @@ class CartesianController(ABC):
         if self.info.min_clearance_m > VERIFY_BELOW_M:
             return dq
         model = self.model
-        floor = self.z_floor_contact if contact else self.z_floor_free
-        floor = floor - 0.5 * self.settings.clearance_buffer_m
-        pin.forwardKinematics(model.model, model.data, q)
-        need = min(0.0, float((model._centers()[:, 2] - floor).min()))
+        half_buffer = 0.5 * self.settings.clearance_buffer_m
+        floor = (self.z_floor_contact if contact else self.z_floor_free) - half_buffer
+        # clearance of q itself over this floor, from the tick's own FK (damper_rhs)
+        need = min(0.0, self.info.min_clearance_m + half_buffer)
         for _ in range(VERIFY_HALVINGS):
             pin.forwardKinematics(model.model, model.data, q + dq)
             if float((model._centers()[:, 2] - floor).min()) >= need:
