@@ -20,8 +20,9 @@ the table does not change what is good, only where it is:
 - **placement** (PICK + PLACE): the cube lands at the placing point plus
   ``place_bias_m`` plus Gaussian noise ``place_sigma_m``; it is in the opening
   when its centre lies inside the label polygon by ``place_margin_m``;
-- **carry** (CLOSE + CARRY): success probability, a Gaussian over the close
-  point (``carry_center``, ``carry_sigma``), at most ``carry_p_max``.
+- **carry** (CLOSE + CARRY): success probability, a flat-topped bump
+  ``exp(-(d^2 / sigma^2)^flatness / 2)`` over the close point (``carry_center``,
+  ``carry_sigma``, ``carry_flatness``), at most ``carry_p_max``.
 
 Bag 1's numbers were calibrated once (``bagbot/sim/calibrate.py``) against
 Ours(100) on Bag 1; Bag 2 and Bag 3 differ from Bag 1 only by their physical
@@ -75,7 +76,9 @@ class BagDynamics:
     # carry (s3)
     carry_p_max: float = 0.99
     carry_center: tuple[float, float] = (0.0, 0.6)
-    carry_sigma: float = 0.8
+    carry_sigma: float = 0.9
+    # 1: a Gaussian; 2: a flat-topped bump (many close points hold the layer well)
+    carry_flatness: float = 2.0
     # every outcome is noisy: relative noise of areas
     area_noise: float = 0.03
 

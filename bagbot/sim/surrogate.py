@@ -447,7 +447,9 @@ class BagSurrogate:
             return Outcome("close", "missed the bag")
         un, vn = self.normalised(grip[:2])
         dist2 = (un - d.carry_center[0]) ** 2 + (vn - d.carry_center[1]) ** 2
-        p = d.carry_p_max * math.exp(-dist2 / (2 * d.carry_sigma**2))
+        p = d.carry_p_max * math.exp(
+            -((dist2 / d.carry_sigma**2) ** d.carry_flatness) / 2
+        )
         if not t.cube_in_opening:
             p = 0.0
         t.status = "carried"

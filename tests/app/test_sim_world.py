@@ -167,3 +167,16 @@ def test_bag_pose_frames_are_inverse():
     uv = np.array([[0.1, -0.05], [0.0, 0.17]])
     assert np.allclose(pose.to_bag(pose.to_base(uv)), uv)
     assert math.isclose(float(np.linalg.det(pose.rotation())), 1.0)
+
+
+def test_sim_world_is_registered_and_implements_the_protocol():
+    """The "sim" world comes from the registry and satisfies bagbot.world.World."""
+    from bagbot.config import RunConfig
+    from bagbot.registry import default_plugins
+    from bagbot.world import World
+
+    world = default_plugins().worlds.create("sim", config=RunConfig(), seed=0)
+    assert isinstance(world, World)
+    info = world.info()
+    assert info["bag"] == "bag1" and info["world"] == "sim"
+    world.close()
