@@ -234,14 +234,19 @@ class CartesianController(ABC):
         if s.orientation == "free" and r_des is None:
             return jac[:3], dp, self._w3
         if r_des is None:
-            # z_tool x (0, 0, -1) = (-z_y, z_x, 0); orthogonal to z_tool already
-            w_err = np.array((-pose[1, 2], pose[0, 2], 0.0))
-            axes = pose[:3, :2].T  # tool x and y in the base frame, (2, 3)
+            # tilt error w = z_tool x (0, 0, -1); along the tool's x and y axes it is
+            # x.w = (z x x)_z = y_z and y.w = (z x y)_z = -x_z (R's bottom row)
             rows, v = self._rows5, self._v5
             rows[:3] = jac[:3]
-            rows[3:] = axes @ jac[3:]
+            rows[3:] = pose[:3, :2].T @ jac[3:]
             v[:3] = dp
-            v[3:] = axes @ _clip_norm(s.orientation_gain * w_err, self._ang_cap)
+            g = s.orientation_gain
+            tx, ty = g * pose[2, 1], -g * pose[2, 0]
+            norm = math.hypot(tx, ty)
+            if norm > self._ang_cap:
+                tx, ty = tx * self._ang_cap / norm, ty * self._ang_cap / norm
+            v[3] = tx
+            v[4] = ty
             return rows, v, self._w5
         w_err = pin.log3(r_des @ pose[:3, :3].T)
         v = self._v6
