@@ -1,24 +1,32 @@
-"""What the built-in learners share: argument checks, per-state tables, JSON state.
+"""What the built-in learners share: per-state tables, step counts, JSON state.
 
 Every built-in learner keeps, per active state, a few arrays of the size of
 that state's action space (values, visit counts, posterior parameters), the
 number of training steps taken there, and one seeded numpy ``Generator``
 (PCG64). This module owns creating those tables lazily, checking every
-argument before anything changes, and turning it all into JSON-ready data and
-back. Each algorithm lives in its own module and only says how to select,
-what greedy means and how to update.
+argument (with ``learners.checks``) before anything changes, and turning it
+all into JSON-ready data and back; it also holds the epsilon-greedy base and
+the sample-mean update several algorithms share. Each algorithm lives in its
+own module and only says how to select, what greedy means and how to update.
 """
 
 from __future__ import annotations
 
 import math
-import numbers
 from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
 
+from learners.checks import check_next, check_reward, check_space, check_state
 from learners.errors import SpaceSizeError
+from learners.exploration import (
+    EpsilonSettings,
+    argmax_random_tie,
+    current_epsilon,
+    epsilon_greedy,
+)
 from learners.settings import LearnerSettings, build_settings
 from plugins.actions import ActionSpace
 from plugins.errors import (
@@ -31,97 +39,64 @@ from plugins.states import TaskState
 #: ``path`` used in StateFileError when a state dict did not come from a file.
 IN_MEMORY = "<state dict>"
 
-
-def check_state(state: Any) -> TaskState:
-    """The active TaskState of ``state``; TerminalStateError for s4 and s5."""
-    state = TaskState.parse(state)
-    if state.is_terminal:
-        raise TerminalStateError(state)
-    return state
+#: One state's table: array name -> array of shape (space size,).
+Tables = dict[str, np.ndarray]
 
 
-def check_space(state: TaskState, space: Any) -> ActionSpace:
-    """``space`` if it is the ActionSpace of ``state``."""
-    if not isinstance(space, ActionSpace):
-        raise InvalidValueError("space", space, f"an ActionSpace of {state}")
-    if space.state != state:
-        raise InvalidValueError(
-            "space", space.state.label, f"the action space of {state}"
-        )
-    return space
+@dataclass(frozen=True)
+class Transition:
+    """One checked training step, as an algorithm's ``_update`` sees it.
 
-
-def check_reward(reward: Any) -> float:
-    """``reward`` as a finite float."""
-    if (
-        not isinstance(reward, numbers.Real)
-        or isinstance(reward, bool)
-        or not math.isfinite(float(reward))
-    ):
-        raise InvalidValueError("reward", reward, "a finite number")
-    return float(reward)
-
-
-def check_next(
-    next_state: Any, next_space: Any
-) -> tuple[TaskState, ActionSpace | None]:
-    """The next state and its space.
-
-    A terminal next state has no space (passing one is an error). A
-    non-terminal next state may come without one, e.g. when perception found
-    no pose points in the next frame; learners then use what they already know
-    of that state.
+    Attributes:
+        state: The active state the action was taken in.
+        action: The action index (inside the state's space).
+        reward: The finite reward.
+        next_state: The state observed after the action.
+        next_tables: The next state's table; None when it is terminal, or a
+            non-terminal state seen without its space and never met before.
     """
-    next_state = TaskState.parse(next_state)
-    if next_state.is_terminal:
-        if next_space is not None:
-            raise InvalidValueError(
-                "next_space", next_space, f"None, since {next_state} is terminal"
-            )
-        return next_state, None
-    if next_space is None:
-        return next_state, None
-    return next_state, check_space(next_state, next_space)
+
+    state: TaskState
+    action: int
+    reward: float
+    next_state: TaskState
+    next_tables: Tables | None
 
 
 class TabularLearner:
     """Base of the built-in learners: per-state arrays, step counts, a seeded generator.
 
-    Subclasses set ``name``, ``settings_class`` and ``table_fields`` and implement
-    ``_select``, ``_greedy`` and ``_update``. The public methods check every
-    argument first, so a rejected call changes nothing.
+    Subclasses set ``name``, ``settings_class``, ``table_fields`` and
+    ``value_field`` (the array greedy maximises) and implement ``_select`` and
+    ``_update``. The public methods check every argument first, so a rejected
+    call changes nothing.
     """
 
     name: ClassVar[str] = ""
     settings_class: ClassVar[type[LearnerSettings]] = LearnerSettings
     #: (array name, "float" or "int", initial value) per table array.
     table_fields: ClassVar[tuple[tuple[str, str, float], ...]] = ()
+    #: The array of value estimates that greedy (Eq. 7) maximises.
+    value_field: ClassVar[str] = ""
 
     def __init__(
         self, settings: LearnerSettings | None = None, **overrides: Any
     ) -> None:
         self.settings = build_settings(self.settings_class, settings, overrides)
         self._rng = np.random.Generator(np.random.PCG64(self.settings.seed))
-        self._tables: dict[TaskState, dict[str, np.ndarray]] = {}
+        self._tables: dict[TaskState, Tables] = {}
         self._steps: dict[TaskState, int] = {}
 
     # -- what subclasses implement -------------------------------------------------
 
-    def _select(self, state: TaskState, tables: dict[str, np.ndarray]) -> int:
+    def _select(self, state: TaskState, tables: Tables) -> int:
         raise NotImplementedError
 
-    def _greedy(self, state: TaskState, tables: dict[str, np.ndarray]) -> int:
-        raise NotImplementedError
+    def _greedy(self, state: TaskState, tables: Tables) -> int:
+        """Eq. 7: the argmax of the value estimates, ties broken by the generator."""
+        return argmax_random_tie(tables[self.value_field], self._rng)
 
-    def _update(
-        self,
-        state: TaskState,
-        tables: dict[str, np.ndarray],
-        action: int,
-        reward: float,
-        next_state: TaskState,
-        next_tables: dict[str, np.ndarray] | None,
-    ) -> None:
+    def _update(self, tables: Tables, step: Transition) -> None:
         raise NotImplementedError
 
     # -- the Learner protocol ------------------------------------------------------
@@ -166,7 +141,7 @@ class TabularLearner:
             next_tables = self._table(next_state, next_space)
         else:  # terminal (None), or a non-terminal state seen without its space
             next_tables = self._tables.get(next_state)
-        self._update(state, tables, action, reward, next_state, next_tables)
+        self._update(tables, Transition(state, action, reward, next_state, next_tables))
         self._steps[state] = self._steps.get(state, 0) + 1
 
     def steps_in(self, state: TaskState) -> int:
@@ -228,7 +203,7 @@ class TabularLearner:
             if size != space.size:
                 raise SpaceSizeError(state, int(size), space.size)
 
-    def _table(self, state: TaskState, space: ActionSpace) -> dict[str, np.ndarray]:
+    def _table(self, state: TaskState, space: ActionSpace) -> Tables:
         """The arrays of ``state``, created (at their initial values) on first sight."""
         self._check_size(state, space)
         tables = self._tables.get(state)
@@ -271,10 +246,10 @@ class TabularLearner:
 
     def _restore_tables(
         self, saved: Any
-    ) -> tuple[dict[TaskState, dict[str, np.ndarray]], dict[TaskState, int]]:
+    ) -> tuple[dict[TaskState, Tables], dict[TaskState, int]]:
         if not isinstance(saved, Mapping):
             raise StateFileError(IN_MEMORY, "states must be an object keyed by s0..s3")
-        tables: dict[TaskState, dict[str, np.ndarray]] = {}
+        tables: dict[TaskState, Tables] = {}
         steps: dict[TaskState, int] = {}
         expected_keys = {"size", "steps"} | {f for f, _, _ in self.table_fields}
         for label, entry in saved.items():
@@ -302,6 +277,35 @@ class TabularLearner:
             tables[state] = arrays
             steps[state] = int(count)
         return tables, steps
+
+
+class EpsilonGreedyLearner(TabularLearner):
+    """A tabular learner that explores epsilon-greedily on its ``value_field``.
+
+    Its settings are :class:`~learners.exploration.EpsilonSettings`: a
+    constant epsilon or the per-state schedule, whose ``n_s`` is the number of
+    training steps already taken in the state.
+    """
+
+    settings: EpsilonSettings
+
+    def epsilon(self, state: TaskState) -> float:
+        """The exploration probability the next training step in ``state`` uses."""
+        return current_epsilon(
+            self.settings.epsilon, self.steps_in(state), self.settings.steps_per_state
+        )
+
+    def _select(self, state: TaskState, tables: Tables) -> int:
+        # Algorithm 1, line 3: with probability epsilon a uniform affordable action.
+        return epsilon_greedy(tables[self.value_field], self.epsilon(state), self._rng)
+
+
+def update_sample_mean(
+    means: np.ndarray, counts: np.ndarray, action: int, reward: float
+) -> None:
+    """Fold ``reward`` into the running mean of ``action``: mean += (R - mean) / n."""
+    counts[action] += 1
+    means[action] += (reward - means[action]) / counts[action]
 
 
 _DTYPES = {"float": np.float64, "int": np.int64}

@@ -8,12 +8,13 @@ training steps (updates) already taken in that state.
 
 from __future__ import annotations
 
-import math
+import dataclasses
 import numbers
 from typing import Any
 
 import numpy as np
 
+from learners.settings import LearnerSettings, check_number
 from plugins.errors import InvalidValueError
 
 #: The setting value that selects the per-state schedule instead of a constant.
@@ -24,18 +25,15 @@ EPSILON_FLOOR = 0.05
 
 def validate_epsilon(value: Any) -> float | str:
     """Return ``"schedule"`` or a float in [0, 1]; raise InvalidValueError otherwise."""
+    expected = f"{SCHEDULE!r} or a number in [0, 1]"
     if isinstance(value, str):
         if value.strip().lower() == SCHEDULE:
             return SCHEDULE
-        raise InvalidValueError("epsilon", value, f"{SCHEDULE!r} or a number in [0, 1]")
-    if (
-        isinstance(value, numbers.Real)
-        and not isinstance(value, bool)
-        and math.isfinite(float(value))
-        and 0.0 <= float(value) <= 1.0
-    ):
-        return float(value)
-    raise InvalidValueError("epsilon", value, f"{SCHEDULE!r} or a number in [0, 1]")
+        raise InvalidValueError("epsilon", value, expected)
+    try:
+        return check_number("epsilon", value, 0.0, 1.0)
+    except InvalidValueError:
+        raise InvalidValueError("epsilon", value, expected) from None
 
 
 def validate_steps_per_state(value: Any) -> int:
@@ -49,6 +47,25 @@ def validate_steps_per_state(value: Any) -> int:
     raise InvalidValueError(
         "steps_per_state", value, "an integer >= 1 (training steps per state)"
     )
+
+
+@dataclasses.dataclass(frozen=True)
+class EpsilonSettings(LearnerSettings):
+    """Settings of the learners that explore epsilon-greedily.
+
+    Attributes:
+        epsilon: "schedule" (0.05 + 0.95 * max(0, 1 - n_s / N)) or a constant in [0, 1].
+        steps_per_state: N of the schedule, the training steps planned per state
+            (the paper trains 10, 30, 50 or 100); unused with a constant epsilon.
+    """
+
+    epsilon: float | str = SCHEDULE
+    steps_per_state: int = 100
+
+    def validate(self) -> None:
+        """Check epsilon and N."""
+        self._set("epsilon", validate_epsilon(self.epsilon))
+        self._set("steps_per_state", validate_steps_per_state(self.steps_per_state))
 
 
 def scheduled_epsilon(

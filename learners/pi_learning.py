@@ -20,26 +20,15 @@ from __future__ import annotations
 
 import dataclasses
 
-import numpy as np
-
-from learners.base import TabularLearner
-from learners.exploration import (
-    SCHEDULE,
-    argmax_random_tie,
-    current_epsilon,
-    epsilon_greedy,
-    validate_epsilon,
-    validate_steps_per_state,
-)
-from learners.settings import LearnerSettings
+from learners.base import EpsilonGreedyLearner, Tables, Transition
+from learners.exploration import EpsilonSettings
 from plugins.errors import expect_choice
-from plugins.states import TaskState
 
 UPDATE_RULES: tuple[str, ...] = ("mean", "paper", "last")
 
 
 @dataclasses.dataclass(frozen=True)
-class PiLearningSettings(LearnerSettings):
+class PiLearningSettings(EpsilonSettings):
     """Settings of Pi-learning.
 
     Attributes:
@@ -50,14 +39,11 @@ class PiLearningSettings(LearnerSettings):
     """
 
     update_rule: str = "mean"
-    epsilon: float | str = SCHEDULE
-    steps_per_state: int = 100
 
     def validate(self) -> None:
         """Check the update rule, epsilon and N."""
         expect_choice("update_rule", self.update_rule, UPDATE_RULES)
-        self._set("epsilon", validate_epsilon(self.epsilon))
-        self._set("steps_per_state", validate_steps_per_state(self.steps_per_state))
+        super().validate()
 
 
 def pi_update(pi_value: float, reward: float, visits: int, rule: str) -> float:
@@ -72,40 +58,22 @@ def pi_update(pi_value: float, reward: float, visits: int, rule: str) -> float:
     raise AssertionError("unreachable")  # pragma: no cover
 
 
-class PiLearner(TabularLearner):
+class PiLearner(EpsilonGreedyLearner):
     """Pi-learning: table ``pi`` (values) and ``visits`` (m) per state."""
 
     name = "pi-learning"
     settings_class = PiLearningSettings
     table_fields = (("pi", "float", 0.0), ("visits", "int", 0))
+    value_field = "pi"
     settings: PiLearningSettings
 
-    def epsilon(self, state: TaskState) -> float:
-        """The exploration probability the next training step in ``state`` uses."""
-        return current_epsilon(
-            self.settings.epsilon, self.steps_in(state), self.settings.steps_per_state
-        )
-
-    def _select(self, state: TaskState, tables: dict[str, np.ndarray]) -> int:
-        # Algorithm 1, line 3: with probability epsilon a uniform affordable action.
-        return epsilon_greedy(tables["pi"], self.epsilon(state), self._rng)
-
-    def _greedy(self, state: TaskState, tables: dict[str, np.ndarray]) -> int:
-        # Eq. 7: pi*(s) = argmax_a Pi(s, a).
-        return argmax_random_tie(tables["pi"], self._rng)
-
-    def _update(
-        self,
-        state: TaskState,
-        tables: dict[str, np.ndarray],
-        action: int,
-        reward: float,
-        next_state: TaskState,
-        next_tables: dict[str, np.ndarray] | None,
-    ) -> None:
+    def _update(self, tables: Tables, step: Transition) -> None:
         # Algorithm 1, line 5 / Eq. 5: independent of the next state.
-        tables["visits"][action] += 1
-        visits = int(tables["visits"][action])
-        tables["pi"][action] = pi_update(
-            float(tables["pi"][action]), reward, visits, self.settings.update_rule
+        tables["visits"][step.action] += 1
+        visits = int(tables["visits"][step.action])
+        tables["pi"][step.action] = pi_update(
+            float(tables["pi"][step.action]),
+            step.reward,
+            visits,
+            self.settings.update_rule,
         )

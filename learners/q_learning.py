@@ -12,42 +12,14 @@ the learner already has for it, or 0 if it has none.
 from __future__ import annotations
 
 import dataclasses
-import math
-import numbers
-from typing import Any
 
-import numpy as np
-
-from learners.base import TabularLearner
-from learners.exploration import (
-    SCHEDULE,
-    argmax_random_tie,
-    current_epsilon,
-    epsilon_greedy,
-    validate_epsilon,
-    validate_steps_per_state,
-)
-from learners.settings import LearnerSettings
-from plugins.errors import InvalidValueError
-from plugins.states import TaskState
-
-
-def _real(name: str, value: Any, low: float, high: float, low_open: bool) -> float:
-    ok = (
-        isinstance(value, numbers.Real)
-        and not isinstance(value, bool)
-        and math.isfinite(float(value))
-        and (low < value if low_open else low <= value)
-        and value <= high
-    )
-    if not ok:
-        bracket = "(" if low_open else "["
-        raise InvalidValueError(name, value, f"a number in {bracket}{low}, {high}]")
-    return float(value)
+from learners.base import EpsilonGreedyLearner, Tables, Transition
+from learners.exploration import EpsilonSettings
+from learners.settings import check_number
 
 
 @dataclasses.dataclass(frozen=True)
-class QLearningSettings(LearnerSettings):
+class QLearningSettings(EpsilonSettings):
     """Settings of tabular Q-learning.
 
     Attributes:
@@ -60,15 +32,12 @@ class QLearningSettings(LearnerSettings):
 
     alpha: float = 0.5
     gamma: float = 0.9
-    epsilon: float | str = SCHEDULE
-    steps_per_state: int = 100
 
     def validate(self) -> None:
         """Check alpha, gamma, epsilon and N."""
-        self._set("alpha", _real("alpha", self.alpha, 0.0, 1.0, low_open=True))
-        self._set("gamma", _real("gamma", self.gamma, 0.0, 1.0, low_open=False))
-        self._set("epsilon", validate_epsilon(self.epsilon))
-        self._set("steps_per_state", validate_steps_per_state(self.steps_per_state))
+        self._set("alpha", check_number("alpha", self.alpha, 0.0, 1.0, low_open=True))
+        self._set("gamma", check_number("gamma", self.gamma, 0.0, 1.0))
+        super().validate()
 
 
 def q_update(
@@ -78,42 +47,24 @@ def q_update(
     return q_value + alpha * (reward + gamma * next_best - q_value)
 
 
-class QLearner(TabularLearner):
+class QLearner(EpsilonGreedyLearner):
     """Q-learning: table ``q`` (values) and ``visits`` per state."""
 
     name = "q-learning"
     settings_class = QLearningSettings
     table_fields = (("q", "float", 0.0), ("visits", "int", 0))
+    value_field = "q"
     settings: QLearningSettings
 
-    def epsilon(self, state: TaskState) -> float:
-        """The exploration probability the next training step in ``state`` uses."""
-        return current_epsilon(
-            self.settings.epsilon, self.steps_in(state), self.settings.steps_per_state
-        )
-
-    def _select(self, state: TaskState, tables: dict[str, np.ndarray]) -> int:
-        return epsilon_greedy(tables["q"], self.epsilon(state), self._rng)
-
-    def _greedy(self, state: TaskState, tables: dict[str, np.ndarray]) -> int:
-        return argmax_random_tie(tables["q"], self._rng)
-
-    def _update(
-        self,
-        state: TaskState,
-        tables: dict[str, np.ndarray],
-        action: int,
-        reward: float,
-        next_state: TaskState,
-        next_tables: dict[str, np.ndarray] | None,
-    ) -> None:
+    def _update(self, tables: Tables, step: Transition) -> None:
         # Terminal next states (and unseen states given without a space) are worth 0.
-        next_best = float(next_tables["q"].max()) if next_tables is not None else 0.0
-        tables["q"][action] = q_update(
-            float(tables["q"][action]),
-            reward,
+        nxt = step.next_tables
+        next_best = float(nxt["q"].max()) if nxt is not None else 0.0
+        tables["q"][step.action] = q_update(
+            float(tables["q"][step.action]),
+            step.reward,
             next_best,
             self.settings.alpha,
             self.settings.gamma,
         )
-        tables["visits"][action] += 1
+        tables["visits"][step.action] += 1

@@ -27,31 +27,14 @@ dominate it quickly.
 from __future__ import annotations
 
 import dataclasses
-import math
-import numbers
 from typing import Any
 
 import numpy as np
 
-from learners.base import TabularLearner
+from learners.base import Tables, TabularLearner, Transition
 from learners.exploration import argmax_random_tie
-from learners.settings import LearnerSettings
-from plugins.errors import InvalidValueError
+from learners.settings import LearnerSettings, check_number
 from plugins.states import TaskState
-
-
-def _check(name: str, value: Any, positive: bool) -> float:
-    ok = (
-        isinstance(value, numbers.Real)
-        and not isinstance(value, bool)
-        and math.isfinite(float(value))
-        and (value > 0 or not positive)
-    )
-    if not ok:
-        raise InvalidValueError(
-            name, value, "a finite number > 0" if positive else "a finite number"
-        )
-    return float(value)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -72,9 +55,10 @@ class ThompsonSettings(LearnerSettings):
 
     def validate(self) -> None:
         """All finite; the last three positive."""
-        self._set("prior_mean", _check("prior_mean", self.prior_mean, False))
+        self._set("prior_mean", check_number("prior_mean", self.prior_mean))
         for name in ("prior_strength", "prior_shape", "prior_rate"):
-            self._set(name, _check(name, getattr(self, name), True))
+            value = check_number(name, getattr(self, name), 0.0, low_open=True)
+            self._set(name, value)
 
 
 def normal_gamma_update(
@@ -87,14 +71,33 @@ def normal_gamma_update(
     return new_mean, new_strength, shape + 0.5, new_rate
 
 
+def posterior_mean_draws(
+    mean: np.ndarray,
+    strength: np.ndarray,
+    shape: np.ndarray,
+    rate: np.ndarray,
+    rng: np.random.Generator,
+) -> np.ndarray:
+    """One draw per arm of mu from its marginal, Student-t(2 alpha, m, sqrt(beta / (alpha kappa)))."""
+    scale = np.sqrt(rate / (shape * strength))
+    return mean + scale * rng.standard_t(2.0 * shape)
+
+
+#: The posterior parameters kept per arm, in normal_gamma_update's order.
+POSTERIOR_FIELDS = ("mean", "strength", "shape", "rate")
+
+
 class ThompsonBandit(TabularLearner):
     """Thompson sampling: posterior tables ``mean``, ``strength``, ``shape``, ``rate``."""
 
     name = "thompson"
     settings_class = ThompsonSettings
+    value_field = "mean"
     settings: ThompsonSettings
 
-    def __init__(self, settings: ThompsonSettings | None = None, **overrides: Any):
+    def __init__(
+        self, settings: ThompsonSettings | None = None, **overrides: Any
+    ) -> None:
         super().__init__(settings, **overrides)
         s = self.settings
         # Per-instance fields: the initial values are the prior.
@@ -106,33 +109,15 @@ class ThompsonBandit(TabularLearner):
             ("pulls", "int", 0),
         )
 
-    def _select(self, state: TaskState, tables: dict[str, np.ndarray]) -> int:
-        # One draw of each arm's mean from its Student-t marginal.
-        scale = np.sqrt(tables["rate"] / (tables["shape"] * tables["strength"]))
-        draws = tables["mean"] + scale * self._rng.standard_t(2.0 * tables["shape"])
+    def _select(self, state: TaskState, tables: Tables) -> int:
+        draws = posterior_mean_draws(*(tables[f] for f in POSTERIOR_FIELDS), self._rng)
         return argmax_random_tie(draws, self._rng)
 
-    def _greedy(self, state: TaskState, tables: dict[str, np.ndarray]) -> int:
-        return argmax_random_tie(tables["mean"], self._rng)
-
-    def _update(
-        self,
-        state: TaskState,
-        tables: dict[str, np.ndarray],
-        action: int,
-        reward: float,
-        next_state: TaskState,
-        next_tables: dict[str, np.ndarray] | None,
-    ) -> None:
+    def _update(self, tables: Tables, step: Transition) -> None:
+        a = step.action
         posterior = normal_gamma_update(
-            float(tables["mean"][action]),
-            float(tables["strength"][action]),
-            float(tables["shape"][action]),
-            float(tables["rate"][action]),
-            reward,
+            *(float(tables[f][a]) for f in POSTERIOR_FIELDS), step.reward
         )
-        for field, value in zip(
-            ("mean", "strength", "shape", "rate"), posterior, strict=True
-        ):
-            tables[field][action] = value
-        tables["pulls"][action] += 1
+        for field, value in zip(POSTERIOR_FIELDS, posterior, strict=True):
+            tables[field][a] = value
+        tables["pulls"][a] += 1

@@ -11,14 +11,12 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import numbers
 
 import numpy as np
 
-from learners.base import TabularLearner
+from learners.base import Tables, TabularLearner, Transition, update_sample_mean
 from learners.exploration import argmax_random_tie
-from learners.settings import LearnerSettings
-from plugins.errors import InvalidValueError
+from learners.settings import LearnerSettings, check_number
 from plugins.states import TaskState
 
 
@@ -34,15 +32,7 @@ class Ucb1Settings(LearnerSettings):
 
     def validate(self) -> None:
         """Check c."""
-        c = self.exploration
-        if (
-            not isinstance(c, numbers.Real)
-            or isinstance(c, bool)
-            or not math.isfinite(float(c))
-            or c < 0
-        ):
-            raise InvalidValueError("exploration", c, "a finite number >= 0")
-        self._set("exploration", float(c))
+        self._set("exploration", check_number("exploration", self.exploration, 0.0))
 
 
 def ucb1_scores(mean: np.ndarray, pulls: np.ndarray, exploration: float) -> np.ndarray:
@@ -57,27 +47,15 @@ class Ucb1Bandit(TabularLearner):
     name = "ucb1"
     settings_class = Ucb1Settings
     table_fields = (("mean", "float", 0.0), ("pulls", "int", 0))
+    value_field = "mean"
     settings: Ucb1Settings
 
-    def _select(self, state: TaskState, tables: dict[str, np.ndarray]) -> int:
+    def _select(self, state: TaskState, tables: Tables) -> int:
         untried = np.flatnonzero(tables["pulls"] == 0)
         if untried.size:
             return int(untried[self._rng.integers(untried.size)])
         scores = ucb1_scores(tables["mean"], tables["pulls"], self.settings.exploration)
         return argmax_random_tie(scores, self._rng)
 
-    def _greedy(self, state: TaskState, tables: dict[str, np.ndarray]) -> int:
-        return argmax_random_tie(tables["mean"], self._rng)
-
-    def _update(
-        self,
-        state: TaskState,
-        tables: dict[str, np.ndarray],
-        action: int,
-        reward: float,
-        next_state: TaskState,
-        next_tables: dict[str, np.ndarray] | None,
-    ) -> None:
-        tables["pulls"][action] += 1
-        pulls = int(tables["pulls"][action])
-        tables["mean"][action] += (reward - tables["mean"][action]) / pulls
+    def _update(self, tables: Tables, step: Transition) -> None:
+        update_sample_mean(tables["mean"], tables["pulls"], step.action, step.reward)

@@ -4,9 +4,16 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy import stats
 
 from learners.eps_greedy import EpsGreedyBandit
-from learners.thompson import ThompsonBandit, normal_gamma_update
+from learners.thompson import (
+    ThompsonBandit,
+    normal_gamma_update,
+    posterior_mean_draws,
+)
 from learners.ucb1 import Ucb1Bandit, ucb1_scores
 from plugins import ActionSpace, InvalidValueError, TaskState
 
@@ -69,6 +76,46 @@ def test_normal_gamma_update_hand_computed():
     assert learner.table(S3, "mean")[3] == pytest.approx(0.65)
     assert learner.table(S3, "rate")[3] == pytest.approx(0.115)
     assert learner.table(S3, "mean")[4] == pytest.approx(0.45)  # still the prior
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    rewards=st.lists(st.floats(-0.1, 1.0), min_size=1, max_size=30),
+    m0=st.floats(-1.0, 1.0),
+    k0=st.floats(0.1, 5.0),
+    a0=st.floats(0.1, 5.0),
+    b0=st.floats(0.01, 2.0),
+)
+def test_sequential_normal_gamma_equals_the_batch_posterior(rewards, m0, k0, a0, b0):
+    """Updating one reward at a time gives the textbook batch Normal-Gamma posterior."""
+    post = (m0, k0, a0, b0)
+    for x in rewards:
+        post = normal_gamma_update(*post, x)
+    x = np.array(rewards)
+    n, mean = len(x), float(x.mean())
+    expected = (
+        (k0 * m0 + n * mean) / (k0 + n),
+        k0 + n,
+        a0 + n / 2,
+        b0
+        + 0.5 * float(((x - mean) ** 2).sum())
+        + k0 * n * (mean - m0) ** 2 / (2 * (k0 + n)),
+    )
+    assert post == pytest.approx(expected, rel=1e-9, abs=1e-12)
+
+
+def test_posterior_draws_follow_the_normal_gamma_marginal():
+    """Thompson's Student-t draws match mu drawn hierarchically (lambda ~ Gamma, mu | lambda ~ Normal)."""
+    m, k, a, b = 0.3, 4.0, 2.5, 0.2
+    rng = np.random.default_rng(0)
+    n = 20_000
+    ones = np.ones(n)
+    draws = posterior_mean_draws(m * ones, k * ones, a * ones, b * ones, rng)
+    precision = rng.gamma(shape=a, scale=1.0 / b, size=n)
+    hierarchical = rng.normal(m, 1.0 / np.sqrt(k * precision))
+    assert stats.ks_2samp(draws, hierarchical).pvalue > 0.01
+    # Variance of a t with nu = 2a: scale^2 nu / (nu - 2), scale^2 = b / (a k).
+    assert np.var(draws) == pytest.approx(b / (a * k) * (2 * a) / (2 * a - 2), rel=0.1)
 
 
 def test_eps_greedy_sample_mean():

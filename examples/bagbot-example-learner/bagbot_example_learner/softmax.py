@@ -44,19 +44,25 @@ class SoftmaxLearner:
         """What the factory is called with when a saved learner is loaded."""
         return {"temperature": self.temperature, "seed": self.seed}
 
-    def _row(self, state: Any, space: ActionSpace) -> TaskState:
+    def _check(self, state: Any, space: Any) -> TaskState:
+        """The active state, if ``space`` is its space (and of the known size)."""
         state = TaskState.parse(state)
         if state.is_terminal:
             raise TerminalStateError(state)
         if not isinstance(space, ActionSpace) or space.state != state:
             raise InvalidValueError("space", space, f"the action space of {state}")
-        if state not in self._means:
-            self._means[state] = np.zeros(space.size)
-            self._counts[state] = np.zeros(space.size, dtype=np.int64)
-        elif self._means[state].size != space.size:
+        if state in self._means and self._means[state].size != space.size:
             raise InvalidValueError(
                 "space size", space.size, f"{self._means[state].size} for {state}"
             )
+        return state
+
+    def _row(self, state: Any, space: ActionSpace) -> TaskState:
+        """Check the arguments, then create the state's row on first sight."""
+        state = self._check(state, space)
+        if state not in self._means:
+            self._means[state] = np.zeros(space.size)
+            self._counts[state] = np.zeros(space.size, dtype=np.int64)
         return state
 
     def select(self, state: TaskState, space: ActionSpace) -> int:
@@ -85,8 +91,7 @@ class SoftmaxLearner:
         next_space: ActionSpace | None,
     ) -> None:
         """Fold ``reward`` into the sample mean of (state, action)."""
-        if TaskState.parse(state).is_terminal:
-            raise TerminalStateError(state)
+        self._check(state, space)  # every argument is checked before any change
         action = space.check_index(action)
         if not isinstance(reward, int | float) or not math.isfinite(reward):
             raise InvalidValueError("reward", reward, "a finite number")
