@@ -102,6 +102,10 @@ class OsqpController(CartesianController):
             **OSQP_SETTINGS,
         )
         self._posture_c = np.zeros(n)
+        # views into the bound vectors: box rows, then sphere rows
+        self._lo, self._hi = self._l[:n], self._u[:n]
+        self._row_lo = self._l[n:]
+        self._neg_dq_max = -self.dq_max
         self._p_take = self._p_rows * n + self._p_cols
         # the wrapper's update()/solve() cost ~20 us of Python per tick; the
         # extension object underneath takes the same arrays directly
@@ -135,13 +139,18 @@ class OsqpController(CartesianController):
         c = self._posture_c
         np.multiply(self.posture_q - q, -s.posture_weight * s.posture_gain, out=c)
         c -= v @ jw
-        lo, hi = self.step_bounds(q)
+        # the joint-step box, written straight into OSQP's bound vectors (see step_bounds)
+        lo, hi, dq_max, neg = self._lo, self._hi, self.dq_max, self._neg_dq_max
+        np.subtract(self.q_lo, q, out=lo)
+        np.maximum(lo, neg, out=lo)
+        np.minimum(lo, dq_max, out=lo)
+        np.subtract(self.q_hi, q, out=hi)
+        np.minimum(hi, dq_max, out=hi)
+        np.maximum(hi, neg, out=hi)
         rhs = self.damper_rhs(kin, contact)
         jz = kin.sphere_jz
         lower, upper = self._l, self._u
-        lower[:n] = lo
-        upper[:n] = hi
-        np.add(rhs, ROW_TIGHTENING_M, out=lower[n:])
+        np.add(rhs, ROW_TIGHTENING_M, out=self._row_lo)
         ext = self._ext
         ext.update_data_vec(q=c, l=lower, u=upper)
         # only the sphere entries of A change (the identity block stays)
