@@ -315,21 +315,24 @@ class RobotModel:
     def _prepare_fast_path(self) -> None:
         """Index tables so one FK pass gives every centre with two numpy calls."""
         n_s = len(self.spheres)
-        n_j = len(self._joint_ids)
         # stacked joint placements H (4*J, 4) @ local centres (4, S) -> (4*J, S);
-        # sphere s reads rows 4*slot(s) + 0..2 of column s
-        rows = 4 * self._parent_slot[:, None] + np.arange(3)[None, :]  # (S, 3)
-        self._center_take = (rows * n_s + np.arange(n_s)[:, None]).ravel()
+        # coordinate i of sphere s is row 4*slot(s) + i of column s; taken as (3, S)
+        rows = 4 * self._parent_slot[None, :] + np.arange(3)[:, None]  # (3, S)
+        self._center_take = (rows * n_s + np.arange(n_s)[None, :]).ravel()
         self._local_t = np.ascontiguousarray(self._sphere_local_h.T)  # (4, S)
-        self._n_stack = n_j
-        self._jz_coef = np.ones(
-            (n_s, 3)
-        )  # rows [1, y, -x]: z velocity from [v_z, w_x, w_y]
+        # rows [1; y; -x] (3, S): z velocity of each centre from [v_z; w_x; w_y]
+        self._jz_coef_t = np.ones((3, n_s))
+        self._jz_coef = self._jz_coef_t.T
+        self._coef_y, self._coef_mx = self._jz_coef_t[1], self._jz_coef_t[2]
 
-    def _centers(self) -> NDArray[np.float64]:
+    def _centers_t(self) -> NDArray[np.float64]:
+        """(3, S) sphere centres from the joint placements in ``self.data``."""
         o = self.data.oMi
         stacked = np.concatenate([o[j].homogeneous for j in self._joint_ids])
-        return (stacked @ self._local_t).take(self._center_take).reshape(-1, 3)
+        return (stacked @ self._local_t).take(self._center_take).reshape(3, -1)
+
+    def _centers(self) -> NDArray[np.float64]:
+        return self._centers_t().T
 
     def kinematics(self, q: NDArray) -> Kinematics:
         """TCP pose and Jacobian, sphere centres and z-Jacobians from one FK pass.
@@ -338,13 +341,12 @@ class RobotModel:
         """
         m, d = self.model, self.data
         pin.computeJointJacobians(m, d, q)
-        centers = self._centers()
-        coef = self._jz_coef
-        coef[:, 1] = centers[:, 1]
-        coef[:, 2] = -centers[:, 0]
+        ct = self._centers_t()
+        np.copyto(self._coef_y, ct[1])
+        np.negative(ct[0], out=self._coef_mx)
         # d.J is the world-frame Jacobian: column k = [v_k; w_k] at the base origin, so
         # the z velocity of a point p from joint k is v_kz + w_kx p_y - w_ky p_x
-        jz = (coef @ d.J[2:5]) * self._sphere_mask
+        jz = (self._jz_coef @ d.J[2:5]) * self._sphere_mask
         tcp = pin.updateFramePlacement(m, d, self.tcp_frame_id).homogeneous
         jt = pin.getFrameJacobian(m, d, self.tcp_frame_id, pin.LOCAL_WORLD_ALIGNED)
-        return Kinematics(tcp, jt, centers, jz)
+        return Kinematics(tcp, jt, ct.T, jz)
