@@ -4,8 +4,10 @@ The sparsity pattern is fixed at construction: the upper triangle of the dense
 7 x 7 cost matrix, and a constraint matrix of a 7 x 7 identity (the joint step
 box) over the S x 7 sphere z-Jacobians, keeping only entries the serial chain
 can make non-zero (joint k moves a sphere on link j only if k < j). Every tick
-writes new values into that pattern (``update(Px=, Ax=, q=, l=, u=)``) and
-solves from the previous solution.
+writes new values into that pattern (``update_data_vec`` for q, l, u;
+``update_data_mat`` for P and the sphere entries of A, on the extension object
+under ``osqp.OSQP``, whose Python ``update()`` / ``solve()`` wrappers cost more
+than the solve) and solves warm-started from the previous solution.
 
 Tolerances: ``eps_abs`` 1e-5 with ``eps_rel`` 0 bounds every row's residual by
 1e-5 (no polishing needed); the sphere rows are tightened by
@@ -44,7 +46,6 @@ OSQP_SETTINGS = {
     "max_iter": 400,
     "scaling": 0,
 }
-_SOLVED = ("solved", "solved inaccurate")
 
 
 class OsqpController(CartesianController):
