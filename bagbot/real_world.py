@@ -194,7 +194,7 @@ class RealWorld:
 
     # ---- the World protocol -------------------------------------------
     def reset(self, seed: int | None = None, start_step: int = 1) -> None:
-        """Ask the operator to lay out the bag; check the arm is at the start pose."""
+        """Ask the operator to lay out the bag; reconnect a lost arm; check it is at the start pose."""
         layout = (
             "folded flat (task step 1)"
             if start_step == 1
@@ -205,6 +205,12 @@ class RealWorld:
         )
         if not self.yes and not self.confirm(question):
             raise OperatorDeclinedError(f"bag set-up for step {start_step}")
+        if not getattr(self.driver, "connected", True):
+            # A connection lost in an earlier step is re-made here, at set-up time,
+            # never in the middle of a step.
+            log.warning("arm connection was lost; reconnecting for the new episode")
+            self.driver.close()
+            self.driver.connect()
         if self.home_q is not None:
             q = self.driver.joint_state().position
             if float(np.max(np.abs(q - self.home_q))) > self.home_tolerance_rad:

@@ -117,6 +117,15 @@ class LbrRos2Driver:
             np.round(self.joint_state().position, 4),
         )
 
+    @property
+    def connected(self) -> bool:
+        """True while the connection is up and has not been lost."""
+        return (
+            self._transport is not None
+            and self._transport.is_connected
+            and not self._lost.is_set()
+        )
+
     def close(self) -> None:
         """Close the connection (idempotent)."""
         transport, self._transport = self._transport, None

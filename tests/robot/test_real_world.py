@@ -147,6 +147,26 @@ def test_connection_lost_is_a_failed_step(
     assert arm.wait_arm_still()
 
 
+def test_reset_after_a_lost_connection_reconnects(
+    rosbridge, gripper_server, cell_file, color_png
+):
+    """The next episode's reset() re-makes the lost connection; the following step runs."""
+    arm = rosbridge(faults=Faults(drop_connection_at_s=0.15))
+    world = world_for(arm, gripper_server, cell_file, color_png, yes=True)
+    try:
+        with pytest.raises(DriverConnectionError):
+            world.execute(small_plan())
+        assert not world.driver.connected
+        arm.wait_arm_still()
+        arm.arm.set(HOME, np.zeros(7))  # the operator brought the arm home
+        world.reset()
+        assert world.driver.connected
+        assert world.execute(small_plan()).success
+    finally:
+        world.close()
+    assert world.executed == 1 and world.failed == 1
+
+
 def test_gripper_fault_mid_plan_stops_between_segments(rosbridge, cell_file, color_png):
     """An overcurrent while closing after segment 0: GripperError, the second segment never sent."""
     from robotiq_sim import GripperFaults
