@@ -18,7 +18,8 @@ from perception.errors import (
     FrameShapeError,
     FrameSizeMismatchError,
 )
-from perception.geometry import CameraIntrinsics, valid_depth
+from perception.geometry import valid_depth
+from perception.intrinsics import CameraIntrinsics
 from plugins.errors import InvalidValueError
 
 

@@ -1,220 +1,55 @@
-"""Camera geometry in plain numpy: intrinsics, poses, projection, deprojection.
+"""Camera geometry in plain numpy: the camera model, projection, deprojection.
 
 Frames: the robot's base frame (metres, z up, table plane at ``table_z_m``)
 and the camera's optical frame (x right in the image, y down, z forward along
 the optical axis). ``T_base_camera`` (4x4) maps camera-frame points to the
 base frame: ``p_base = R @ p_camera + t``. Everything is numpy so hand-eye
-calibration and the sim world can reuse it.
+calibration and the sim world can reuse it. The intrinsics
+(``perception.intrinsics``) and the transform helpers (``perception.transforms``)
+are importable from here too.
 """
 
 from __future__ import annotations
 
-import json
-import logging
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from perception.errors import DepthHoleError, FrameShapeError
+from perception.intrinsics import CameraIntrinsics
 from perception.settings_io import from_mapping, read_toml
+from perception.transforms import (
+    check_transform,
+    invert_transform,
+    make_transform,
+    rpy_to_matrix,
+    transform_points,
+)
 from plugins.errors import ConfigError, InvalidValueError
 
-log = logging.getLogger(__name__)
-
-
-@dataclass(frozen=True)
-class CameraIntrinsics:
-    """Pinhole intrinsics of the colour image (no distortion is applied).
-
-    Attributes:
-        width, height: Image size, pixels.
-        fx, fy: Focal lengths, pixels.
-        ppx, ppy: Principal point, pixels.
-        coeffs: Distortion coefficients as reported (kept, not applied; the
-            RealSense colour stream is rectified).
-    """
-
-    width: int
-    height: int
-    fx: float
-    fy: float
-    ppx: float
-    ppy: float
-    coeffs: tuple[float, ...] = field(default=(), compare=False)
-
-    def __post_init__(self) -> None:
-        for name in ("width", "height"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-                raise InvalidValueError(name, value, "an integer number of pixels")
-            if value < 1:
-                raise InvalidValueError(name, value, "an image size >= 1 pixel")
-            object.__setattr__(self, name, int(value))
-        for name in ("fx", "fy", "ppx", "ppy"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(
-                value, (int, float, np.floating, np.integer)
-            ):
-                raise InvalidValueError(name, value, "a number of pixels")
-            value = float(value)
-            if not math.isfinite(value):
-                raise InvalidValueError(name, value, "a finite number of pixels")
-            object.__setattr__(self, name, value)
-        if self.fx <= 0 or self.fy <= 0:
-            raise InvalidValueError("fx/fy", (self.fx, self.fy), "focal lengths > 0")
-        object.__setattr__(self, "coeffs", tuple(float(c) for c in self.coeffs))
-
-    @property
-    def matrix(self) -> np.ndarray:
-        """The 3x3 camera matrix K."""
-        return np.array(
-            [[self.fx, 0.0, self.ppx], [0.0, self.fy, self.ppy], [0.0, 0.0, 1.0]]
-        )
-
-    @property
-    def shape(self) -> tuple[int, int]:
-        """(height, width), as numpy arrays are indexed."""
-        return (self.height, self.width)
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict."""
-        out: dict[str, Any] = {
-            "width": self.width,
-            "height": self.height,
-            "fx": self.fx,
-            "fy": self.fy,
-            "ppx": self.ppx,
-            "ppy": self.ppy,
-        }
-        if self.coeffs:
-            out["coeffs"] = list(self.coeffs)
-        return out
-
-    @classmethod
-    def from_dict(
-        cls, data: dict[str, Any], source: str = "<dict>"
-    ) -> CameraIntrinsics:
-        """Build from a dict with width, height, fx, fy, ppx, ppy (coeffs optional)."""
-        if not isinstance(data, dict):
-            raise ConfigError(source, f"expected a JSON object, got {data!r}")
-        missing = [
-            k for k in ("width", "height", "fx", "fy", "ppx", "ppy") if k not in data
-        ]
-        if missing:
-            raise ConfigError(
-                source, f"missing key(s) {', '.join(missing)}", missing[0]
-            )
-        extra = set(data) - {
-            "width",
-            "height",
-            "fx",
-            "fy",
-            "ppx",
-            "ppy",
-            "coeffs",
-            "model",
-        }
-        if extra:
-            raise ConfigError(source, f"unknown key(s) {', '.join(sorted(extra))}")
-        try:
-            return cls(
-                width=data["width"],
-                height=data["height"],
-                fx=data["fx"],
-                fy=data["fy"],
-                ppx=data["ppx"],
-                ppy=data["ppy"],
-                coeffs=tuple(data.get("coeffs", ())),
-            )
-        except InvalidValueError as exc:
-            raise ConfigError(source, str(exc), exc.name) from exc
-
-    @classmethod
-    def from_json(cls, path: str | Path) -> CameraIntrinsics:
-        """Read an intrinsics JSON file (the keys of :meth:`to_dict`)."""
-        path = Path(path)
-        try:
-            data = json.loads(path.read_text())
-        except FileNotFoundError:
-            raise ConfigError(str(path), "intrinsics file not found") from None
-        except (OSError, UnicodeDecodeError) as exc:
-            raise ConfigError(str(path), f"cannot read ({exc})") from None
-        except json.JSONDecodeError as exc:
-            raise ConfigError(str(path), f"not valid JSON ({exc})") from None
-        return cls.from_dict(data, source=str(path))
-
-    def to_json(self, path: str | Path | None = None) -> str:
-        """The JSON text; written to ``path`` too when given."""
-        text = json.dumps(self.to_dict(), indent=2)
-        if path is not None:
-            Path(path).write_text(text + "\n")
-        return text
-
-    def scaled(self, width: int, height: int) -> CameraIntrinsics:
-        """The same camera at another resolution (focal and centre scaled)."""
-        sx, sy = width / self.width, height / self.height
-        return CameraIntrinsics(
-            width, height, self.fx * sx, self.fy * sy, self.ppx * sx, self.ppy * sy
-        )
-
-
-# ---------------------------------------------------------------- transforms
-
-
-def rpy_to_matrix(roll_rad: float, pitch_rad: float, yaw_rad: float) -> np.ndarray:
-    """Rotation Rz(yaw) @ Ry(pitch) @ Rx(roll), 3x3 (fixed-axis XYZ)."""
-    cr, sr = math.cos(roll_rad), math.sin(roll_rad)
-    cp, sp = math.cos(pitch_rad), math.sin(pitch_rad)
-    cy, sy = math.cos(yaw_rad), math.sin(yaw_rad)
-    rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
-    ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
-    rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
-    return rz @ ry @ rx
-
-
-def make_transform(rotation: np.ndarray, translation_m: np.ndarray) -> np.ndarray:
-    """A 4x4 homogeneous transform from a 3x3 rotation and a 3-vector (m)."""
-    rotation = np.asarray(rotation, dtype=float)
-    translation_m = np.asarray(translation_m, dtype=float).reshape(3)
-    if rotation.shape != (3, 3):
-        raise InvalidValueError("rotation", rotation.shape, "a 3x3 matrix")
-    T = np.eye(4)
-    T[:3, :3] = rotation
-    T[:3, 3] = translation_m
-    return T
-
-
-def check_transform(T: np.ndarray, name: str = "T", atol: float = 1e-6) -> np.ndarray:
-    """Return ``T`` as a float 4x4 array; raise unless it is a rigid transform."""
-    T = np.asarray(T, dtype=float)
-    if T.shape != (4, 4):
-        raise InvalidValueError(name, T.shape, "a 4x4 homogeneous transform")
-    if not np.all(np.isfinite(T)):
-        raise InvalidValueError(name, T.tolist(), "finite numbers")
-    R = T[:3, :3]
-    if not np.allclose(R @ R.T, np.eye(3), atol=atol) or np.linalg.det(R) < 0:
-        raise InvalidValueError(name, T.tolist(), "a proper rotation in T[:3, :3]")
-    if not np.allclose(T[3], [0, 0, 0, 1], atol=atol):
-        raise InvalidValueError(name, T[3].tolist(), "last row [0, 0, 0, 1]")
-    return T
-
-
-def invert_transform(T: np.ndarray) -> np.ndarray:
-    """Inverse of a rigid 4x4 transform (R^T, -R^T t)."""
-    T = np.asarray(T, dtype=float)
-    out = np.eye(4)
-    out[:3, :3] = T[:3, :3].T
-    out[:3, 3] = -T[:3, :3].T @ T[:3, 3]
-    return out
-
-
-def transform_points(T: np.ndarray, points_m: np.ndarray) -> np.ndarray:
-    """Apply a 4x4 transform to (N, 3) points; returns (N, 3)."""
-    points_m = np.asarray(points_m, dtype=float).reshape(-1, 3)
-    return points_m @ T[:3, :3].T + T[:3, 3]
+# Re-exported: callers import the whole camera geometry from this module.
+__all__ = [
+    "DEFAULT_CAMERA_HEIGHT_M",
+    "CameraIntrinsics",
+    "CameraModel",
+    "CameraSettings",
+    "check_transform",
+    "default_camera",
+    "deproject_pixels",
+    "deproject_to_camera",
+    "invert_transform",
+    "make_transform",
+    "plane_depth_factor",
+    "project_points",
+    "rpy_to_matrix",
+    "table_points_from_pixels",
+    "transform_points",
+    "valid_depth",
+    "window_depths",
+]
 
 
 # ---------------------------------------------------------------- camera model

@@ -20,7 +20,7 @@ import numpy as np
 
 from perception.errors import CameraError
 from perception.frames import RGBDFrame
-from perception.geometry import CameraIntrinsics
+from perception.intrinsics import CameraIntrinsics
 
 log = logging.getLogger(__name__)
 
