@@ -4,15 +4,13 @@ Steps: segment (segmentation.py) -> opening area from the label centroids
 (opening.py, Algorithm 2 or polygon) -> state (classifier.py, Eq. 1 plus the
 added rules) -> the state's P_s and D_s in pixels (grids.py) -> base-frame
 positions by deprojecting with the depth image (geometry.py). The result is a
-:class:`plugins.Observation`.
+:class:`plugins.Observation`. The settings live in ``perception.settings``.
 """
 
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
@@ -28,114 +26,22 @@ from perception.grids import (
     pull_inside,
     quad_grid,
 )
-from perception.opening import OPENING_METHODS, opening_area, order_by_angle
+from perception.opening import opening_area, order_by_angle
 from perception.profiles import BAG1, BagProfile
-from perception.segmentation import Segmentation, SegmentationSettings, segment
-from perception.settings_io import from_mapping, read_toml
-from plugins.errors import ConfigError, InvalidValueError
+from perception.segmentation import Segmentation, segment
+from perception.settings import DEFAULT_LIFT_HEIGHTS_M, PerceptionSettings
 from plugins.observation import Observation, PosePoint
 from plugins.states import TaskState
 
+# Re-exported: the settings are imported from here by the application and tests.
+__all__ = [
+    "DEFAULT_LIFT_HEIGHTS_M",
+    "Analysis",
+    "Perceiver",
+    "PerceptionSettings",
+]
+
 log = logging.getLogger(__name__)
-
-#: The 9 lift heights of D_s0 above the table: 0.10 m + 0.033 m * k (the
-#: authors' code spaces its heights 0.033 m apart).
-DEFAULT_LIFT_HEIGHTS_M: tuple[float, ...] = tuple(
-    round(0.10 + 0.033 * k, 3) for k in range(9)
-)
-
-
-@dataclass(frozen=True)
-class PerceptionSettings:
-    """Every setting of the perceiver; defaults in one place, loadable from TOML.
-
-    Attributes:
-        segmentation: HSV thresholds, morphology, ROI (SegmentationSettings).
-        opening_method: "polygon" (default) or "paper" (Algorithm 2).
-        zeta: Grid parameter of s0: a zeta x zeta grid over the bag (g = zeta^2).
-        s3_grid: Side of the s3 grid (9 x 9 = 81 points).
-        edge_points: Number of P_s1 points along the bag edge nearest the opening.
-        edge_inset_frac: How far P_s1 sits inside that edge, as a fraction of
-            the bag's depth across it.
-        drag_depth_fracs, drag_lateral_fracs: D_s1 targets (see grids.drag_targets):
-            rows across the bag from the opening edge, columns along it.
-        place_grid: Side of the D_s2 grid of placing points in the opening.
-        place_grid_scale: Shrink of that grid toward the opening's centre.
-        lift_heights_m: D_s0 lift heights above the table.
-        carry_height_m: Height of the s3 carry pose above the table (above the
-            bag's centre).
-        table_z_m: Height of the table plane in the base frame.
-        depth_window_px: Side of the window whose median valid depth is used.
-        depth_fallback_window_px: Wider window tried where the first has no
-            valid depth (a hole) before giving up.
-        opening_margin_px: The object counts as in the opening when its centre
-            is at most this far outside the opening polygon.
-    """
-
-    segmentation: SegmentationSettings = field(default_factory=SegmentationSettings)
-    opening_method: str = "polygon"
-    zeta: int = 3
-    s3_grid: int = 9
-    edge_points: int = 9
-    edge_inset_frac: float = 0.05
-    drag_depth_fracs: tuple[float, ...] = (0.5, 0.75, 1.0)
-    drag_lateral_fracs: tuple[float, ...] = (-0.25, 0.0, 0.25)
-    place_grid: int = 3
-    place_grid_scale: float = 0.5
-    lift_heights_m: tuple[float, ...] = DEFAULT_LIFT_HEIGHTS_M
-    carry_height_m: float = 0.40
-    table_z_m: float = 0.0
-    depth_window_px: int = 5
-    depth_fallback_window_px: int = 21
-    opening_margin_px: float = 3.0
-
-    def __post_init__(self) -> None:
-        if self.opening_method not in OPENING_METHODS:
-            raise InvalidValueError(
-                "opening_method", self.opening_method, "'polygon' or 'paper'"
-            )
-        for name in ("zeta", "s3_grid", "edge_points", "place_grid"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise InvalidValueError(name, value, "an integer >= 1")
-        for name in ("depth_window_px", "depth_fallback_window_px"):
-            value = getattr(self, name)
-            if value < 1 or value % 2 == 0:
-                raise InvalidValueError(name, value, "an odd window size >= 1")
-        if not self.lift_heights_m or min(self.lift_heights_m) <= 0:
-            raise InvalidValueError(
-                "lift_heights_m", self.lift_heights_m, "heights > 0 m"
-            )
-        if not self.drag_depth_fracs or not self.drag_lateral_fracs:
-            raise InvalidValueError(
-                "drag fractions", self.drag_depth_fracs, "non-empty"
-            )
-
-    @classmethod
-    def from_dict(
-        cls, data: dict[str, Any], source: str = "<dict>"
-    ) -> PerceptionSettings:
-        """Build from a table; ``segmentation`` may be a nested table."""
-        data = dict(data)
-        seg = data.pop("segmentation", {})
-        try:
-            seg_settings = from_mapping(
-                SegmentationSettings, seg, f"{source} [segmentation]"
-            )
-            out = from_mapping(cls, data, source)
-        except InvalidValueError as exc:
-            raise ConfigError(source, str(exc), exc.name) from exc
-        return PerceptionSettings(
-            **{k: getattr(out, k) for k in data}, segmentation=seg_settings
-        )
-
-    @classmethod
-    def from_toml(
-        cls, path: str | Path, table: str = "perception"
-    ) -> PerceptionSettings:
-        """Read ``[perception]`` (or the top level) of a TOML file."""
-        data = read_toml(path)
-        return cls.from_dict(data.get(table, data), source=f"{path} [{table}]")
 
 
 @dataclass
@@ -186,6 +92,11 @@ class Perceiver:
         self, frame: RGBDFrame, previous_state: TaskState | None = None
     ) -> Observation:
         """Classify ``frame`` and give its afforded pose points.
+
+        P_s and D_s have the sizes of :meth:`PerceptionSettings.action_sizes`
+        in every frame of an active state, except an s2 frame without a
+        visible object, whose P_s is empty (no action is possible; the reason
+        says "object not visible"). Terminal states have no points.
 
         Args:
             frame: The RGB-D (or colour-only) frame.
@@ -240,8 +151,6 @@ class Perceiver:
             obj = self._pose_points(
                 np.array([cube_c]), "object", frame, camera, use_depth
             )[0]
-        if c.state == TaskState.OPENED and obj is not None:
-            primary = (obj,)
         extras = {
             "rule": c.rule,
             "eq1": c.eq1,
@@ -264,6 +173,8 @@ class Perceiver:
             timestamp_s=frame.timestamp_s,
             extras=extras,
         )
+        if c.state == TaskState.OPENED and obj is None:
+            log.info("s2 without a visible object: no P_s2 point, no action possible")
         log.debug("perceived %s", obs.summary())
         return Analysis(seg, polygon, c, obs)
 
@@ -275,8 +186,10 @@ class Perceiver:
         seg: Segmentation,
         labels: np.ndarray,
         polygon: np.ndarray,
-    ):
-        """Pixel positions of P_s and D_s; D heights for lift/carry poses."""
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, tuple[str, str]]:
+        """P_s (n, 2) and D_s (m, 2) pixels, D heights (m,) for lift/carry poses
+        (None: D points take the surface depth), and the two point labels.
+        """
         s = self.settings
         empty = np.zeros((0, 2))
         if state in (TaskState.SUCCESS, TaskState.FAILURE):
@@ -324,6 +237,7 @@ class Perceiver:
     # ------------------------------------------------------------ geometry
 
     def _camera_for(self, frame: RGBDFrame) -> CameraModel | None:
+        """The camera to deproject with: the frame's intrinsics, the settings' pose."""
         if self.camera is None:
             return None
         k = frame.intrinsics or self.camera.intrinsics
@@ -340,6 +254,7 @@ class Perceiver:
     def _positions(
         self, uv: np.ndarray, frame: RGBDFrame, camera: CameraModel
     ) -> np.ndarray:
+        """Base-frame points (N, 3) of (N, 2) pixels; a hole retries a wider window."""
         s = self.settings
         depth = frame.depth_m
         z, ok = window_depths(uv, depth, s.depth_window_px)
@@ -354,8 +269,14 @@ class Perceiver:
         return camera.camera_to_base(deproject_to_camera(uv, z, camera.intrinsics))
 
     def _pose_points(
-        self, uv, label, frame, camera, use_depth
+        self,
+        uv: np.ndarray,
+        label: str,
+        frame: RGBDFrame,
+        camera: CameraModel | None,
+        use_depth: bool,
     ) -> tuple[PosePoint, ...]:
+        """PosePoints of (N, 2) pixels, on the surface under them when depth is used."""
         uv = np.asarray(uv, float).reshape(-1, 2)
         if len(uv) == 0:
             return ()
@@ -375,6 +296,7 @@ class Perceiver:
         camera: CameraModel | None,
         use_depth: bool,
     ) -> tuple[PosePoint, ...]:
+        """PosePoints at (x, y) under the first pixel and the given heights (m)."""
         uv = np.asarray(uv, float).reshape(-1, 2)
         if not use_depth:
             return tuple(PosePoint((u, v), None, label) for u, v in uv.tolist())

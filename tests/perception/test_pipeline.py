@@ -293,6 +293,52 @@ def test_zeta_and_grid_settings():
     )
 
 
+def test_action_sizes_follow_the_settings():
+    """action_sizes() is DEFAULT_ACTION_SIZES by default and what frames yield otherwise."""
+    assert PerceptionSettings().action_sizes() == DEFAULT_ACTION_SIZES
+    settings = PerceptionSettings(
+        zeta=2,
+        lift_heights_m=(0.1, 0.2, 0.3),
+        edge_points=5,
+        drag_lateral_fracs=(0.0,),
+        place_grid=2,
+        s3_grid=4,
+    )
+    sizes = settings.action_sizes()
+    assert sizes == {
+        S.FOLDED: (4, 3),
+        S.EXPANDED: (5, 3),
+        S.OPENED: (1, 4),
+        S.OBJECT_IN_OPENING: (16, 1),
+    }
+    p = Perceiver(settings, camera=CAM)
+    for build, state, _rule in STATE_SCENES[:4]:
+        obs = perceive(build(yaw_rad=0.7), perceiver=p)
+        assert obs.state == state
+        counts = (len(obs.primary_points), len(obs.complementary_points))
+        assert counts == sizes[state]
+
+
+@pytest.mark.parametrize(
+    ("name", "value"),
+    [
+        ("place_grid_scale", 0.0),
+        ("edge_inset_frac", 1.5),
+        ("carry_height_m", float("nan")),
+        ("opening_margin_px", -1.0),
+        ("drag_depth_fracs", ()),
+        ("lift_heights_m", (0.1, float("inf"))),
+        ("zeta", 0),
+        ("depth_window_px", 4),
+    ],
+)
+def test_bad_settings_name_the_value(name, value):
+    """Each bad perception setting raises InvalidValueError naming it."""
+    with pytest.raises(InvalidValueError) as info:
+        PerceptionSettings(**{name: value})
+    assert info.value.name == name
+
+
 def test_table_height_setting():
     """Lift and carry heights are measured from table_z_m."""
     p = Perceiver(PerceptionSettings(table_z_m=0.1), camera=CAM)
@@ -421,5 +467,7 @@ def test_any_bag_pose_in_view_keeps_state_and_points_on_the_bag(x, y, yaw, state
     scene = build(yaw_rad=yaw, center=(x, y), **kw)
     obs = perceive(scene)
     assert obs.state == state, obs.reason
+    # Learners fix a state's table size on first sight: every frame must match it.
+    assert ActionSpace.for_observation(obs) == ActionSpace.default(state)
     if state != S.OPENED:
         assert all(_on_bag(scene, p.position_m) for p in obs.primary_points)

@@ -1,0 +1,166 @@
+"""The perceiver's settings: one frozen dataclass, defaults in one place, loadable from TOML.
+
+Where each default comes from (the authors' public code, the paper's Table 5,
+or the project's own choice) is listed in docs/perception.md.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from perception.opening import OPENING_METHODS
+from perception.segmentation import SegmentationSettings
+from perception.settings_io import from_mapping, read_toml
+from plugins.errors import ConfigError, InvalidValueError
+from plugins.states import TaskState
+
+
+def _finite(value: Any) -> bool:
+    """True for a real (non-bool) finite number."""
+    return (
+        isinstance(value, int | float)
+        and not isinstance(value, bool)
+        and math.isfinite(value)
+    )
+
+
+#: The 9 lift heights of D_s0 above the table: 0.10 m + 0.033 m * k (the
+#: authors' code spaces its heights 0.033 m apart).
+DEFAULT_LIFT_HEIGHTS_M: tuple[float, ...] = tuple(
+    round(0.10 + 0.033 * k, 3) for k in range(9)
+)
+
+
+@dataclass(frozen=True)
+class PerceptionSettings:
+    """Every setting of the perceiver; defaults in one place, loadable from TOML.
+
+    Attributes:
+        segmentation: HSV thresholds, morphology, ROI (SegmentationSettings).
+        opening_method: "polygon" (default) or "paper" (Algorithm 2).
+        zeta: Grid parameter of s0: a zeta x zeta grid over the bag (g = zeta^2).
+        s3_grid: Side of the s3 grid (9 x 9 = 81 points).
+        edge_points: Number of P_s1 points along the bag edge nearest the opening.
+        edge_inset_frac: How far P_s1 sits inside that edge, as a fraction of
+            the bag's depth across it.
+        drag_depth_fracs, drag_lateral_fracs: D_s1 targets (see grids.drag_targets):
+            rows across the bag from the opening edge, columns along it.
+        place_grid: Side of the D_s2 grid of placing points in the opening.
+        place_grid_scale: Shrink of that grid toward the opening's centre.
+        lift_heights_m: D_s0 lift heights above the table.
+        carry_height_m: Height of the s3 carry pose above the table (above the
+            bag's centre).
+        table_z_m: Height of the table plane in the base frame.
+        depth_window_px: Side of the window whose median valid depth is used.
+        depth_fallback_window_px: Wider window tried where the first has no
+            valid depth (a hole) before giving up.
+        opening_margin_px: The object counts as in the opening when its centre
+            is at most this far outside the opening polygon.
+    """
+
+    segmentation: SegmentationSettings = field(default_factory=SegmentationSettings)
+    opening_method: str = "polygon"
+    zeta: int = 3
+    s3_grid: int = 9
+    edge_points: int = 9
+    edge_inset_frac: float = 0.05
+    drag_depth_fracs: tuple[float, ...] = (0.5, 0.75, 1.0)
+    drag_lateral_fracs: tuple[float, ...] = (-0.25, 0.0, 0.25)
+    place_grid: int = 3
+    place_grid_scale: float = 0.5
+    lift_heights_m: tuple[float, ...] = DEFAULT_LIFT_HEIGHTS_M
+    carry_height_m: float = 0.40
+    table_z_m: float = 0.0
+    depth_window_px: int = 5
+    depth_fallback_window_px: int = 21
+    opening_margin_px: float = 3.0
+
+    def __post_init__(self) -> None:
+        if self.opening_method not in OPENING_METHODS:
+            raise InvalidValueError(
+                "opening_method", self.opening_method, "'polygon' or 'paper'"
+            )
+        for name in ("zeta", "s3_grid", "edge_points", "place_grid"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise InvalidValueError(name, value, "an integer >= 1")
+        for name in ("depth_window_px", "depth_fallback_window_px"):
+            value = getattr(self, name)
+            if value < 1 or value % 2 == 0:
+                raise InvalidValueError(name, value, "an odd window size >= 1")
+        if not self.lift_heights_m or min(self.lift_heights_m) <= 0:
+            raise InvalidValueError(
+                "lift_heights_m", self.lift_heights_m, "heights > 0 m"
+            )
+        for name in ("drag_depth_fracs", "drag_lateral_fracs", "lift_heights_m"):
+            values = getattr(self, name)
+            if not values or not all(_finite(v) for v in values):
+                raise InvalidValueError(
+                    name, values, "a non-empty list of finite numbers"
+                )
+        # (name, low, high, low included): the scalar geometry settings.
+        for name, low, high, closed in (
+            ("edge_inset_frac", 0.0, 1.0, True),
+            ("place_grid_scale", 0.0, 1.0, False),
+            ("carry_height_m", 0.0, math.inf, False),
+            ("table_z_m", -math.inf, math.inf, True),
+            ("opening_margin_px", 0.0, math.inf, True),
+        ):
+            value = getattr(self, name)
+            ok = _finite(value) and (low <= value if closed else low < value)
+            if not ok or value > high:
+                if math.isinf(low):
+                    expected = "a finite number"
+                elif math.isinf(high):
+                    expected = f"a finite number {'>=' if closed else '>'} {low}"
+                else:
+                    expected = f"a number in {'[' if closed else '('}{low}, {high}]"
+                raise InvalidValueError(name, value, expected)
+
+    def action_sizes(self) -> dict[TaskState, tuple[int, int]]:
+        """(|P_s|, |D_s|) that every frame of each active state yields with these settings.
+
+        With the defaults this is ``plugins.actions.DEFAULT_ACTION_SIZES``. The
+        sizes never change from frame to frame (learners fix their table size
+        per state on first sight), with one exception: an s2 frame in which
+        the object is not visible has no P_s2 point at all (0, not 1), so it
+        affords no action and the caller must skip it.
+        """
+        return {
+            TaskState.FOLDED: (self.zeta * self.zeta, len(self.lift_heights_m)),
+            TaskState.EXPANDED: (
+                self.edge_points,
+                len(self.drag_depth_fracs) * len(self.drag_lateral_fracs),
+            ),
+            TaskState.OPENED: (1, self.place_grid * self.place_grid),
+            TaskState.OBJECT_IN_OPENING: (self.s3_grid * self.s3_grid, 1),
+        }
+
+    @classmethod
+    def from_dict(
+        cls, data: dict[str, Any], source: str = "<dict>"
+    ) -> PerceptionSettings:
+        """Build from a table; ``segmentation`` may be a nested table."""
+        data = dict(data)
+        seg = data.pop("segmentation", {})
+        try:
+            seg_settings = from_mapping(
+                SegmentationSettings, seg, f"{source} [segmentation]"
+            )
+            out = from_mapping(cls, data, source)
+        except InvalidValueError as exc:
+            raise ConfigError(source, str(exc), exc.name) from exc
+        return PerceptionSettings(
+            **{k: getattr(out, k) for k in data}, segmentation=seg_settings
+        )
+
+    @classmethod
+    def from_toml(
+        cls, path: str | Path, table: str = "perception"
+    ) -> PerceptionSettings:
+        """Read ``[perception]`` (or the top level) of a TOML file."""
+        data = read_toml(path)
+        return cls.from_dict(data.get(table, data), source=f"{path} [{table}]")
