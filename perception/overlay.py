@@ -14,12 +14,30 @@ _LABEL_TINT = (0, 255, 255)
 _CUBE_TINT = (255, 0, 255)
 
 
-def _tint(image: np.ndarray, mask: np.ndarray, offset, colour, alpha: float) -> None:
+BGR = tuple[int, int, int]
+
+
+def _tint(
+    image: np.ndarray,
+    mask: np.ndarray,
+    offset: tuple[int, int],
+    colour: BGR,
+    alpha: float,
+) -> None:
+    """Blend ``colour`` into ``image`` where the ROI ``mask`` (at ``offset``) is set."""
     x, y = offset
     h, w = mask.shape
     view = image[y : y + h, x : x + w]
     sel = mask > 0
     view[sel] = ((1 - alpha) * view[sel] + alpha * np.array(colour)).astype(np.uint8)
+
+
+def _outline(image: np.ndarray, points_px: np.ndarray | None, colour: BGR) -> None:
+    """A closed 2 px polyline through (K, 2) pixel points (nothing for None or < 2)."""
+    if points_px is None or len(points_px) < 2:
+        return
+    pts = np.rint(np.asarray(points_px, float)).astype(np.int32).reshape(-1, 1, 2)
+    cv2.polylines(image, [pts], True, colour, 2)
 
 
 def draw_overlay(color_bgr: np.ndarray, analysis: Analysis) -> np.ndarray:
@@ -30,31 +48,10 @@ def draw_overlay(color_bgr: np.ndarray, analysis: Analysis) -> np.ndarray:
     _tint(out, seg.bag_mask, seg.offset_px, _BAG_TINT, 0.25)
     _tint(out, seg.label_mask, seg.offset_px, _LABEL_TINT, 0.5)
     _tint(out, seg.cube_mask, seg.offset_px, _CUBE_TINT, 0.5)
-    if seg.bag_contour_px is not None:
-        cv2.polylines(
-            out,
-            [seg.bag_contour_px.astype(np.int32).reshape(-1, 1, 2)],
-            True,
-            (255, 128, 0),
-            2,
-        )
-    if seg.cube_contour_px is not None:
-        cv2.polylines(
-            out,
-            [seg.cube_contour_px.astype(np.int32).reshape(-1, 1, 2)],
-            True,
-            (255, 0, 255),
-            2,
-        )
-    poly = analysis.opening_polygon_px
-    if len(poly) >= 3:
-        cv2.polylines(
-            out,
-            [np.rint(poly).astype(np.int32).reshape(-1, 1, 2)],
-            True,
-            (0, 200, 255),
-            2,
-        )
+    _outline(out, seg.bag_contour_px, (255, 128, 0))
+    _outline(out, seg.cube_contour_px, (255, 0, 255))
+    if len(analysis.opening_polygon_px) >= 3:
+        _outline(out, analysis.opening_polygon_px, (0, 200, 255))
     for u, v in seg.label_centroids_px:
         cv2.drawMarker(out, (round(u), round(v)), (0, 128, 0), cv2.MARKER_CROSS, 8, 1)
     for k, p in enumerate(obs.complementary_points):

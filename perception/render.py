@@ -21,6 +21,7 @@ import numpy as np
 
 from perception.frames import RGBDFrame
 from perception.geometry import CameraModel, plane_depth_factor, project_points
+from perception.opening import opening_area_polygon, shoelace_area
 from plugins.errors import InvalidValueError
 
 #: BGR colours. Labels: OpenCV hue 45 (inside the facts' 32..55 green band).
@@ -143,6 +144,22 @@ def _fill(images: list[np.ndarray], poly_px: np.ndarray, values: list[object]) -
         cv2.fillPoly(image, [pts], value, lineType=cv2.LINE_8, shift=_SHIFT)
 
 
+def _draw_discs(
+    color: np.ndarray, centres_px: np.ndarray, radii_px: np.ndarray
+) -> None:
+    """Filled label discs, drawn with sub-pixel centres and radii."""
+    for (u, v), r in zip(centres_px, radii_px, strict=True):
+        cv2.circle(
+            color,
+            (round(u * _SCALE), round(v * _SCALE)),
+            max(1, round(r * _SCALE)),
+            LABEL_BGR,
+            -1,
+            cv2.LINE_8,
+            _SHIFT,
+        )
+
+
 def render_scene(
     scene: Scene,
     camera: CameraModel,
@@ -179,17 +196,7 @@ def render_scene(
         centres = project_xy(scene.label_points_m, top, camera)
         offset = np.array([scene.label_radius_m, 0.0])
         rim = project_xy(scene.label_points_m + offset, top, camera)
-        radii = np.linalg.norm(rim - centres, axis=1)
-        for (u, v), r in zip(centres, radii, strict=True):
-            cv2.circle(
-                color,
-                (round(u * _SCALE), round(v * _SCALE)),
-                max(1, round(r * _SCALE)),
-                LABEL_BGR,
-                -1,
-                cv2.LINE_8,
-                _SHIFT,
-            )
+        _draw_discs(color, centres, np.linalg.norm(rim - centres, axis=1))
     cube_top = None
     if scene.cube_center_m is not None:
         cube_top = scene.cube_bottom_z_m() + scene.cube_size_m
@@ -233,43 +240,26 @@ def draw_pixel_scene(
     if opening_polygon_px is not None:
         _fill([color], np.asarray(opening_polygon_px, float), [OPENING_BGR])
     if label_centers_px is not None:
-        for u, v in np.asarray(label_centers_px, float).reshape(-1, 2):
-            cv2.circle(
-                color,
-                (round(u * _SCALE), round(v * _SCALE)),
-                max(1, round(label_radius_px * _SCALE)),
-                LABEL_BGR,
-                -1,
-                cv2.LINE_8,
-                _SHIFT,
-            )
+        centres = np.asarray(label_centers_px, float).reshape(-1, 2)
+        _draw_discs(color, centres, np.full(len(centres), float(label_radius_px)))
     if cube_polygon_px is not None:
         _fill([color], np.asarray(cube_polygon_px, float), [CUBE_BGR])
     return color
-
-
-def polygon_area(points: np.ndarray) -> float:
-    """Shoelace area of a polygon given in order, (N, 2); 0 for N < 3."""
-    p = np.asarray(points, dtype=float).reshape(-1, 2)
-    if len(p) < 3:
-        return 0.0
-    x, y = p[:, 0], p[:, 1]
-    return float(abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))) / 2.0)
 
 
 def scene_areas_px(scene: Scene, camera: CameraModel) -> dict[str, float]:
     """Ground-truth pixel areas of the bag outline, the label polygon and the cube top."""
     out = {"bag_area": 0.0, "opening_area": 0.0, "cube_area": 0.0}
     if scene.bag_polygon_m is not None:
-        out["bag_area"] = polygon_area(
+        out["bag_area"] = shoelace_area(
             project_xy(scene.bag_polygon_m, scene.bag_top_z_m, camera)
         )
     if len(scene.label_points_m) >= 3:
         px = project_xy(scene.label_points_m, scene.bag_top_z_m, camera)
-        centre = px.mean(axis=0)
-        order = np.argsort(np.arctan2(px[:, 1] - centre[1], px[:, 0] - centre[0]))
-        out["opening_area"] = polygon_area(px[order])
+        out["opening_area"] = opening_area_polygon(px)
     if scene.cube_center_m is not None:
         top = scene.cube_bottom_z_m() + scene.cube_size_m
-        out["cube_area"] = polygon_area(project_xy(scene.cube_corners_m(), top, camera))
+        out["cube_area"] = shoelace_area(
+            project_xy(scene.cube_corners_m(), top, camera)
+        )
     return out

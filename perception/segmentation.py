@@ -148,6 +148,18 @@ def _centroid(contour: np.ndarray) -> tuple[float, float]:
     return m["m10"] / m["m00"], m["m01"] / m["m00"]
 
 
+def _blob(
+    mask: np.ndarray, min_area: float, offset: tuple[int, int]
+) -> tuple[np.ndarray | None, float, tuple[float, float] | None]:
+    """The largest blob of ``mask``: full-frame outline (K, 2), area, centroid (u, v)."""
+    contour, area = _largest(mask, min_area)
+    if contour is None:
+        return None, 0.0, None
+    cu, cv = _centroid(contour)
+    ox, oy = offset
+    return contour.reshape(-1, 2) + np.array([ox, oy]), area, (cu + ox, cv + oy)
+
+
 def crop_roi(
     image: np.ndarray, roi_px: tuple[int, int, int, int] | None
 ) -> tuple[np.ndarray, tuple[int, int]]:
@@ -174,14 +186,8 @@ def segment(color_bgr: np.ndarray, settings: SegmentationSettings) -> Segmentati
     bag = _clean(bag, s.open_kernel_px, s.close_kernel_px)
     cube = cv2.inRange(hsv, s.cube_hsv_lower, s.cube_hsv_upper)
     cube = _clean(cube, s.open_kernel_px, 0)
-    offset = np.array([ox, oy])
 
-    bag_contour, bag_area = _largest(bag, s.min_bag_area_px)
-    bag_px = bag_centroid = None
-    if bag_contour is not None:
-        bag_px = bag_contour.reshape(-1, 2) + offset
-        cu, cv = _centroid(bag_contour)
-        bag_centroid = (cu + ox, cv + oy)
+    bag_px, bag_area, bag_centroid = _blob(bag, s.min_bag_area_px, (ox, oy))
 
     # Contours + moments: much faster than connected components on a sparse mask.
     contours, _ = cv2.findContours(label, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
@@ -193,12 +199,7 @@ def segment(color_bgr: np.ndarray, settings: SegmentationSettings) -> Segmentati
             found.append((mom["m10"] / mom["m00"] + ox, mom["m01"] / mom["m00"] + oy))
     label_centroids = np.array(found, dtype=float).reshape(-1, 2)
 
-    cube_contour, cube_area = _largest(cube, s.min_cube_area_px)
-    cube_px = cube_centroid = None
-    if cube_contour is not None:
-        cube_px = cube_contour.reshape(-1, 2) + offset
-        cu, cv = _centroid(cube_contour)
-        cube_centroid = (cu + ox, cv + oy)
+    cube_px, cube_area, cube_centroid = _blob(cube, s.min_cube_area_px, (ox, oy))
 
     return Segmentation(
         offset_px=(ox, oy),
