@@ -29,6 +29,20 @@ class ImageReadError(PerceptionError):
         super().__init__(f"cannot read image {self.path}: {reason}")
 
 
+class ImageWriteError(PerceptionError):
+    """An image (a frame, an overlay) could not be written.
+
+    Attributes:
+        path: The file to be written.
+        reason: What went wrong.
+    """
+
+    def __init__(self, path: str, reason: str) -> None:
+        self.path = str(path)
+        self.reason = reason
+        super().__init__(f"cannot write image {self.path}: {reason}")
+
+
 class FrameError(PerceptionError):
     """A frame's arrays are malformed (shape, dtype, empty).
 

@@ -11,11 +11,13 @@ import cv2
 
 from bagbot import registry
 from perception.cameras.files import load_frame
-from perception.errors import ImageReadError, MissingIntrinsicsError
+from perception.errors import ImageWriteError, MissingIntrinsicsError
 from perception.geometry import CameraSettings
 from perception.overlay import draw_overlay
 from perception.pipeline import Perceiver, PerceptionSettings
 from perception.profiles import BagProfile, load_profile
+from plugins.errors import InvalidValueError
+from plugins.states import TaskState
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -55,6 +57,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         help="opening-area method (overrides settings)",
     )
     parser.add_argument(
+        "--previous",
+        metavar="STATE",
+        help="the state before the last action (s0..s3); a frame without the bag "
+        "after s0..s2 is then an error (only a carry from s3 removes the bag)",
+    )
+    parser.add_argument(
         "--json", action="store_true", help="print the observation as JSON"
     )
     parser.add_argument(
@@ -72,11 +80,29 @@ def _profile(name: str) -> BagProfile:
     return load_profile(name)
 
 
+def _previous_state(text: str | None) -> TaskState | None:
+    """The --previous state, which must be an active state (s0..s3)."""
+    if text is None:
+        return None
+    try:
+        state = TaskState.parse(text)
+    except InvalidValueError:
+        raise InvalidValueError("--previous", text, "an active state s0..s3") from None
+    if state.is_terminal:
+        raise InvalidValueError("--previous", text, "an active state s0..s3")
+    return state
+
+
 def run(args: argparse.Namespace) -> int:
     """Perceive the frame; print text or JSON; write the overlay if asked."""
     if args.depth and not args.intrinsics:
         raise MissingIntrinsicsError(f"--depth {args.depth} needs --intrinsics K.json")
-    frame = load_frame(args.color, args.depth, args.intrinsics)
+    if args.overlay and not cv2.haveImageWriter(args.overlay):
+        raise ImageWriteError(
+            args.overlay, "no image writer for that name (use .png or .jpg)"
+        )
+    previous = _previous_state(args.previous)
+    # Every given file is read (and checked) before the frame is looked at.
     settings = (
         PerceptionSettings.from_toml(args.settings)
         if args.settings
@@ -84,20 +110,20 @@ def run(args: argparse.Namespace) -> int:
     )
     if args.method:
         settings = dataclasses.replace(settings, opening_method=args.method)
-    camera = None
-    if frame.intrinsics is not None:
-        cam_settings = (
-            CameraSettings.from_toml(args.camera) if args.camera else CameraSettings()
-        )
-        camera = cam_settings.model(frame.intrinsics)
-    perceiver = Perceiver(settings, _profile(args.bag), camera)
-    analysis = perceiver.analyze(frame)
+    cam_settings = (
+        CameraSettings.from_toml(args.camera) if args.camera else CameraSettings()
+    )
+    profile = _profile(args.bag)
+    frame = load_frame(args.color, args.depth, args.intrinsics)
+    # Without intrinsics the points are pixel-only; the camera pose is unused.
+    camera = cam_settings.model(frame.intrinsics) if frame.intrinsics else None
+    analysis = Perceiver(settings, profile, camera).analyze(frame, previous)
     obs = analysis.observation
     if args.overlay:
         out = Path(args.overlay)
         if not cv2.imwrite(str(out), draw_overlay(frame.color_bgr, analysis)):
-            raise ImageReadError(
-                str(out), "could not write the overlay (PNG/JPG path expected)"
+            raise ImageWriteError(
+                str(out), "cv2.imwrite failed (does the folder exist?)"
             )
     if args.json:
         data = obs.to_dict()

@@ -20,9 +20,10 @@ from perception.errors import (
     FrameDtypeError,
     FrameShapeError,
     ImageReadError,
+    ImageWriteError,
 )
 from perception.frames import RGBDFrame
-from perception.geometry import CameraIntrinsics
+from perception.intrinsics import CameraIntrinsics
 
 log = logging.getLogger(__name__)
 
@@ -108,16 +109,21 @@ def save_frame(
     Returns the paths written, keyed "color", "depth", "intrinsics".
     """
     directory = Path(directory)
-    directory.mkdir(parents=True, exist_ok=True)
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ImageWriteError(
+            str(directory), f"cannot create the folder ({exc})"
+        ) from exc
     out: dict[str, Path] = {"color": directory / f"{stem}_color.png"}
     if not cv2.imwrite(str(out["color"]), frame.color_bgr):
-        raise ImageReadError(str(out["color"]), "could not write the image")
+        raise ImageWriteError(str(out["color"]), "cv2.imwrite failed")
     if frame.depth_m is not None:
         out["depth"] = directory / f"{stem}_depth.png"
         mm = np.nan_to_num(frame.depth_m, nan=0.0, posinf=0.0, neginf=0.0)
         mm = np.clip(np.rint(mm / DEPTH_PNG_SCALE_M), 0, 65535).astype(np.uint16)
         if not cv2.imwrite(str(out["depth"]), mm):
-            raise ImageReadError(str(out["depth"]), "could not write the image")
+            raise ImageWriteError(str(out["depth"]), "cv2.imwrite failed")
     if frame.intrinsics is not None:
         out["intrinsics"] = directory / f"{stem}_intrinsics.json"
         frame.intrinsics.to_json(out["intrinsics"])

@@ -59,6 +59,14 @@ def test_json_on_a_rendered_frame(rendered, tmp_path, capsys):
     assert len(p["pixel"]) == 2 and len(p["base_m"]) == 3
     img = cv2.imread(str(overlay))
     assert img.shape == (480, 640, 3)
+    # The overlay draws P_s in red, D_s in blue and a dark title bar with the state.
+    u, v = (round(c) for c in p["pixel"])
+    assert tuple(img[v, u]) == (0, 0, 255)
+    u, v = (round(c) for c in data["complementary_points"][0]["pixel"])
+    assert tuple(img[v, u]) == (255, 0, 0)
+    assert tuple(img[2, 600]) == (40, 40, 40)
+    source = cv2.imread(str(rendered["color"]))
+    assert np.count_nonzero(np.any(img != source, axis=2)) > 5000
 
 
 def test_hand_drawn_frame_pixel_only(tmp_path, capsys):
@@ -125,8 +133,24 @@ def test_bad_input_exits_2(rendered, tmp_path, capsys):
         (["perceive", color, "--depth", str(zero), "--intrinsics", k], "all zero"),
         (["perceive", color, "--depth", depth], "intrinsics"),
         (["perceive", color, "--bag", "bag9"], "bag9"),
+        (["perceive", color, "--overlay", str(tmp_path / "o.xyz")], "image writer"),
+        (["perceive", color, "--overlay", str(tmp_path / "no" / "o.png")], "write"),
+        (["perceive", color, "--camera", str(tmp_path / "cam.toml")], "not found"),
+        (["perceive", color, "--previous", "s4"], "s0..s3"),
+        (["perceive", color, "--previous", "open"], "--previous"),
     ]
     for argv, match in cases:
         assert main(argv) == 2, argv
         err = capsys.readouterr().err.strip()
         assert err.startswith("bagbot: error:") and match in err and "\n" not in err
+
+
+def test_no_bag_after_a_non_carry_state_exits_2(tmp_path, capsys):
+    """An empty table is s4 by Eq. 1, but after --previous s1 it is 'no bag in view'."""
+    path = tmp_path / "empty_table.png"
+    cv2.imwrite(str(path), np.zeros((480, 640, 3), np.uint8))
+    assert main(["perceive", str(path), "--previous", "s3", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["state"] == "s4"
+    assert main(["perceive", str(path), "--previous", "s1"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "no bag in view" in err and "s1" in err and "\n" not in err
