@@ -1,6 +1,8 @@
 """The state classifier: every case of Eq. 1 and every added rule."""
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from perception.classifier import Measurements, classify
 from perception.profiles import BAG1, BagProfile
@@ -80,3 +82,39 @@ def test_label_count_in_reason():
     prof = BagProfile("b", 25000, 150, 34000, 3900, label_count=8)
     c = classify(Measurements(30000, 0, 2, 0), prof)
     assert "2 of 8 label(s) seen" in c.reason
+
+
+@st.composite
+def measurements(draw):
+    """Measurements a frame can produce: an opening needs 3+ labels, the object's flags need the object."""
+    bag = draw(st.sampled_from([0.0, A_TH]) | st.floats(0, 60000))
+    n_labels = draw(st.integers(0, 9))
+    opening = 0.0
+    if n_labels >= 3:
+        opening = draw(st.sampled_from([0.0, A_OTH]) | st.floats(0, 8000))
+    cube = draw(st.sampled_from([0.0]) | st.floats(1, 2000))
+    on_bag = cube > 0 and bag > 0 and draw(st.booleans())
+    in_opening = on_bag and opening > 0 and draw(st.booleans())
+    return Measurements(bag, opening, n_labels, cube, on_bag, in_opening)
+
+
+@settings(max_examples=500, deadline=None)
+@given(m=measurements())
+def test_classifier_is_total_deterministic_and_eq1_when_it_says_so(m):
+    """Any measurement gets one state and reason, the same every time; rules marked Eq. 1 satisfy Eq. 1."""
+    c = classify(m, BAG1)
+    assert classify(m, BAG1) == c
+    assert c.reason.startswith(c.state.label + ": ") and c.rule
+    big, a_o = m.bag_area_px > A_TH, m.opening_area_px
+    if c.eq1:  # Eq. 1 read with A_cube = the object's area on the bag
+        expected = {
+            S.FOLDED: not big and a_o == 0 and not m.cube_on_bag,
+            S.EXPANDED: big and 0 < a_o <= A_OTH and not m.cube_on_bag,
+            S.OPENED: big and a_o > A_OTH and not m.cube_on_bag,
+            S.OBJECT_IN_OPENING: big and a_o > A_OTH and m.cube_in_opening,
+            S.SUCCESS: m.bag_area_px == 0 and m.n_labels == 0 and m.cube_area_px == 0,
+            S.FAILURE: m.bag_area_px == 0 and m.n_labels == 0 and m.cube_area_px > 0,
+        }[c.state]
+        assert expected, c
+    if m.bag_area_px > 0 or m.n_labels > 0:
+        assert not c.state.is_terminal  # a bag (or its labels) still on the table

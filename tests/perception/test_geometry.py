@@ -222,3 +222,32 @@ def test_camera_settings_errors(tmp_path, text, match):
     path.write_text(text)
     with pytest.raises(ConfigError, match=match):
         CameraSettings.from_toml(path)
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    roll=st.floats(-0.6, 0.6),
+    pitch=st.floats(-0.6, 0.6),
+    yaw=st.floats(-3.1, 3.1),
+    cam_xyz=st.tuples(st.floats(0.2, 0.9), st.floats(-0.4, 0.4), st.floats(0.6, 1.8)),
+    fx=st.floats(300, 1400),
+    u=st.floats(0, 639),
+    v=st.floats(0, 479),
+    depth=st.floats(0.2, 3.0),
+)
+def test_deproject_then_project_round_trip_any_camera(
+    roll, pitch, yaw, cam_xyz, fx, u, v, depth
+):
+    """For any camera pose and focal length: pixel + depth -> base point -> the same pixel and depth."""
+    # Roll about pi looks down; the tilt and turn come on top of that.
+    R = rpy_to_matrix(math.pi + roll, pitch, yaw)
+    cam = CameraModel(
+        CameraIntrinsics(640, 480, fx, fx * 1.01, 318.5, 241.0),
+        make_transform(R, cam_xyz),
+    )
+    depth_img = np.full((480, 640), np.float32(depth))
+    point = deproject_pixels(np.array([[u, v]]), depth_img, cam, window=1)
+    assert np.allclose(project_points(point, cam), [[u, v]], atol=1e-6)
+    assert cam.base_to_camera(point)[0, 2] == pytest.approx(float(np.float32(depth)))
+    # The point lies on the pixel's ray: at the camera's distance along it.
+    assert np.linalg.norm(point[0] - cam.position_m) >= float(np.float32(depth)) - 1e-9

@@ -1,5 +1,6 @@
 """Opening area: the polygon method and Algorithm 2 on hand-computed cases."""
 
+import cv2
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -103,3 +104,41 @@ def test_polygon_of_convex_points_matches_the_ellipse_polygon(n, a, b, seed):
     # of the centre and two points, each at most half the bounding box's area.
     paper = opening_area_paper(shuffled)
     assert 0.0 <= paper <= (n - 2) * (2 * a) * (2 * b) / 2
+
+
+# Integer pixel coordinates keep the centre exact, so ties in angle (duplicates,
+# points on one ray from the centre) are broken the same way in every order.
+pixel_points = st.lists(
+    st.tuples(st.integers(0, 640), st.integers(0, 480)), min_size=0, max_size=15
+)
+
+
+@settings(max_examples=200, deadline=None)
+@given(points=pixel_points, data=st.data())
+def test_polygon_area_invariants(points, data):
+    """Polygon A_o ignores point order and translation, is 0 below 3 points, and fits in the hull."""
+    pts = np.array(points, float).reshape(-1, 2)
+    area = opening_area_polygon(pts)
+    order = data.draw(st.permutations(range(len(pts))))
+    assert opening_area_polygon(pts[list(order)]) == area
+    shift = np.array(
+        [data.draw(st.integers(-300, 300)), data.draw(st.integers(-300, 300))]
+    )
+    assert opening_area_polygon(pts + shift) == pytest.approx(area, rel=1e-9, abs=1e-6)
+    assert opening_area_polygon(2 * pts) == pytest.approx(4 * area, rel=1e-9, abs=1e-6)
+    if len(pts) < 3:
+        assert area == 0.0
+    else:
+        hull = cv2.contourArea(cv2.convexHull(pts.astype(np.float32)))
+        assert 0.0 <= area <= hull + 1e-6
+
+
+@settings(max_examples=100, deadline=None)
+@given(n=st.integers(3, 12), cx=st.floats(100, 500), cy=st.floats(100, 400))
+def test_convex_polygon_area_equals_the_hull(n, cx, cy):
+    """Points of a convex polygon, in any order, give exactly its (hull) area."""
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False) + 0.1
+    pts = np.column_stack([cx + 80 * np.cos(t), cy + 40 * np.sin(t)])
+    hull = cv2.contourArea(cv2.convexHull(pts.astype(np.float32)))
+    reversed_order = pts[::-1]
+    assert opening_area_polygon(reversed_order) == pytest.approx(hull, rel=1e-4)
