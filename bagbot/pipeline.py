@@ -131,11 +131,10 @@ class Loop:
     def perceiver(self) -> Any:
         """The perception pipeline for the world's bag profile and camera."""
         if self._perceiver is None:
-            from perception.pipeline import Perceiver, PerceptionSettings
+            from perception.pipeline import Perceiver
 
-            self._perceiver = Perceiver(
-                PerceptionSettings(), self.world.profile, self.world.camera
-            )
+            # None: the perception wing's default settings.
+            self._perceiver = Perceiver(None, self.world.profile, self.world.camera)
         return self._perceiver
 
     @property

@@ -52,21 +52,23 @@ class BagDynamics:
     folded_fraction: tuple[float, float] = (0.48, 0.6)
     unfolded_fraction: tuple[float, float] = (0.86, 1.0)
     # unfold (s0)
-    unfold_p_max: float = 0.93
+    unfold_p_max: float = 0.97
     unfold_center: tuple[float, float] = (0.5, -0.5)
-    unfold_sigma: float = 0.55
+    unfold_sigma: float = 0.4
     lift_height_opt_m: float = 0.30
-    lift_height_sigma_m: float = 0.1
+    lift_height_sigma_m: float = 0.06
     # one-layer grasp (s1)
     layer_p_max: float = 0.99
-    layer_center_u: float = 0.25
-    layer_sigma_u: float = 0.6
+    layer_center_u: float = 0.34
+    layer_sigma_u: float = 0.3
     tip_offset_opt_m: float = 0.0
-    tip_sigma_m: float = 0.0025
+    tip_sigma_m: float = 0.003
     surface_sigma_m: float = 0.0008
     # opening (s1 drag)
-    drag_opt: tuple[float, float] = (0.0, -0.9)
-    drag_sigma: float = 0.45
+    drag_opt: tuple[float, float] = (0.05, -1.15)
+    drag_sigma: float = 0.35
+    # below this opening quality the grasped rim slips and falls back (s1 stays)
+    opening_min_quality: float = 0.3
     opening_fraction_noise: tuple[float, float] = (0.8, 1.0)
     # placing (s2)
     place_bias_m: tuple[float, float] = (0.0, 0.0)
@@ -74,11 +76,11 @@ class BagDynamics:
     place_margin_m: float = 0.0
     pick_radius_m: float = 0.03
     # carry (s3)
-    carry_p_max: float = 0.99
+    carry_p_max: float = 0.995
     carry_center: tuple[float, float] = (0.0, 0.6)
     carry_sigma: float = 0.9
     # 1: a Gaussian; 2: a flat-topped bump (many close points hold the layer well)
-    carry_flatness: float = 2.0
+    carry_flatness: float = 4.0
     # every outcome is noisy: relative noise of areas
     area_noise: float = 0.03
 

@@ -400,7 +400,7 @@ class BagSurrogate:
         )
         area_px *= 1.0 + float(rng.normal(0.0, d.area_noise * self.noise))
         detail.update({"drag_un": float(dn[0]), "drag_vn": float(dn[1]), "quality": q})
-        if area_px < 1.5 * self.opening_threshold_px:
+        if q < d.opening_min_quality or area_px < 1.5 * self.opening_threshold_px:
             t.status = "expanded"
             t.opening_depth_m = 0.0
             t.closed_sag_m = self._new_sag(rng)
