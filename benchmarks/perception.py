@@ -37,6 +37,7 @@ SCENES = {
 
 
 def timings_ms(fn: Callable[[], object], repeats: int) -> list[float]:
+    """Wall times (ms) of ``repeats`` calls of ``fn`` after 10 warm-up calls."""
     for _ in range(10):  # warm caches
         fn()
     out = []
@@ -48,11 +49,13 @@ def timings_ms(fn: Callable[[], object], repeats: int) -> list[float]:
 
 
 def camera_at(width: int, height: int) -> CameraModel:
+    """The default cell camera at another resolution (same pose and field of view)."""
     base = default_camera()
     return CameraModel(base.intrinsics.scaled(width, height), base.T_base_camera)
 
 
 def main() -> None:
+    """Time perceive() per resolution and state; print one table."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=300)
     args = parser.parse_args()
@@ -88,6 +91,9 @@ def main() -> None:
     )
     for res, name, state, med, p99, rend in rows:
         print(f"{res:<10} {name:<5} {state:<5} {med:>19.2f} {p99:>8.2f} {rend:>17.2f}")
+    # The machine may be shared: the load says how much the figures are disturbed.
+    load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
+    print(f"load average {load} on {os.cpu_count()} CPUs; {args.repeats} repeats")
 
 
 if __name__ == "__main__":

@@ -87,6 +87,12 @@ def test_bad_hyperparameters(name, value):
 
 
 def test_edge_hyperparameters_accepted():
-    """The edges alpha = 1, gamma = 0 and gamma = 1 are valid."""
-    QLearner(alpha=1.0, gamma=0.0)
-    QLearner(alpha=1.0, gamma=1.0)
+    """The edges alpha = 1, gamma = 0 and gamma = 1 are valid and mean what they say."""
+    myopic = QLearner(seed=0, alpha=1.0, gamma=0.0)
+    myopic.update(S1, SP[S1], 3, 0.7, S2, SP[S2])
+    myopic.update(S0, SP[S0], 1, 0.2, S1, SP[S1])
+    assert myopic.table(S0, "q")[1] == pytest.approx(0.2)  # the reward alone
+    farsighted = QLearner(seed=0, alpha=1.0, gamma=1.0)
+    farsighted.update(S1, SP[S1], 3, 0.7, S2, SP[S2])
+    farsighted.update(S0, SP[S0], 1, 0.2, S1, SP[S1])
+    assert farsighted.table(S0, "q")[1] == pytest.approx(0.9)  # 0.2 + max Q(s1) = 0.7
