@@ -137,20 +137,13 @@ class Perceiver:
         primary_px, comp_px, comp_z, labels_pc = self._layout(
             c.state, seg, labels, polygon
         )
-        camera = self._camera_for(frame)
-        use_depth = frame.depth_m is not None and camera is not None
-        primary = self._pose_points(primary_px, labels_pc[0], frame, camera, use_depth)
-        if comp_z is None:
-            comp = self._pose_points(comp_px, labels_pc[1], frame, camera, use_depth)
-        else:
-            comp = self._fixed_height_points(
-                comp_px, comp_z, labels_pc[1], frame, camera, use_depth
-            )
+        camera = self._camera_for(frame)  # checks the frame size even without depth
+        deproject = camera if frame.depth_m is not None else None
+        primary = self._pose_points(primary_px, labels_pc[0], frame, deproject)
+        comp = self._pose_points(comp_px, labels_pc[1], frame, deproject, comp_z)
         obj = None
         if cube_c is not None:
-            obj = self._pose_points(
-                np.array([cube_c]), "object", frame, camera, use_depth
-            )[0]
+            obj = self._pose_points(np.array([cube_c]), "object", frame, deproject)[0]
         extras = {
             "rule": c.rule,
             "eq1": c.eq1,
@@ -159,7 +152,7 @@ class Perceiver:
             "cube_in_opening": m.cube_in_opening,
             "opening_method": s.opening_method,
             "bag_profile": self.profile.name,
-            "positions": "base" if use_depth else "pixel-only",
+            "positions": "base" if deproject is not None else "pixel-only",
         }
         obs = Observation(
             state=c.state,
@@ -274,36 +267,28 @@ class Perceiver:
         label: str,
         frame: RGBDFrame,
         camera: CameraModel | None,
-        use_depth: bool,
+        heights_m: np.ndarray | None = None,
     ) -> tuple[PosePoint, ...]:
-        """PosePoints of (N, 2) pixels, on the surface under them when depth is used."""
+        """PosePoints of (N, 2) pixels; pixel-only when ``camera`` is None.
+
+        Without ``heights_m`` each point is the surface under its pixel. With
+        them (the lift and carry poses) every point takes the x, y under the
+        first pixel and its own height (N,), metres in the base frame.
+        """
         uv = np.asarray(uv, float).reshape(-1, 2)
         if len(uv) == 0:
             return ()
-        if not use_depth:
-            return tuple(PosePoint((u, v), None, label) for u, v in uv)
-        xyz = self._positions(uv, frame, camera)
-        return tuple(
-            PosePoint(tuple(p), tuple(q), label) for p, q in zip(uv, xyz, strict=True)
-        )
-
-    def _fixed_height_points(
-        self,
-        uv: np.ndarray,
-        heights: np.ndarray,
-        label: str,
-        frame: RGBDFrame,
-        camera: CameraModel | None,
-        use_depth: bool,
-    ) -> tuple[PosePoint, ...]:
-        """PosePoints at (x, y) under the first pixel and the given heights (m)."""
-        uv = np.asarray(uv, float).reshape(-1, 2)
-        if not use_depth:
+        if camera is None:
             return tuple(PosePoint((u, v), None, label) for u, v in uv.tolist())
-        x, y, _z = self._positions(uv[:1], frame, camera)[0].tolist()
-        return tuple(
-            PosePoint(tuple(p), (x, y, h), label)
-            for p, h in zip(
-                uv.tolist(), np.asarray(heights, float).tolist(), strict=True
+        if heights_m is None:
+            xyz = self._positions(uv, frame, camera)
+        else:
+            x, y, _z = self._positions(uv[:1], frame, camera)[0]
+            heights = np.asarray(heights_m, float).reshape(-1)
+            xyz = np.column_stack(
+                [np.full(len(heights), x), np.full(len(heights), y), heights]
             )
+        return tuple(
+            PosePoint(tuple(p), tuple(q), label)
+            for p, q in zip(uv.tolist(), xyz.tolist(), strict=True)
         )
