@@ -20,7 +20,17 @@ EXIT_OK = 0
 EXIT_USAGE = 2
 
 #: Command modules, in the order ``--help`` lists them.
-COMMAND_MODULES: tuple[str, ...] = ("bagbot.cli.learners_cmd", "bagbot.cli.demo_cmd", "bagbot.cli.train_cmd", "bagbot.cli.evaluate_cmd", "bagbot.cli.experiment_cmd", "bagbot.cli.perceive_cmd", "bagbot.cli.dry_run_cmd", "bagbot.cli.execute_cmd", "bagbot.cli.calibrate_cmd")
+COMMAND_MODULES: tuple[str, ...] = (
+    "bagbot.cli.learners_cmd",
+    "bagbot.cli.demo_cmd",
+    "bagbot.cli.train_cmd",
+    "bagbot.cli.evaluate_cmd",
+    "bagbot.cli.experiment_cmd",
+    "bagbot.cli.perceive_cmd",
+    "bagbot.cli.dry_run_cmd",
+    "bagbot.cli.execute_cmd",
+    "bagbot.cli.calibrate_cmd",
+)
 
 
 def build_parser() -> argparse.ArgumentParser:
