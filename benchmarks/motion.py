@@ -1,9 +1,10 @@
-"""Motion benchmark: controller tick (osqp vs placo), TOPP-RA per segment, a primitive-pair plan.
+"""Motion benchmark: controller tick (osqp vs placo), TOPP-RA per segment, primitive-pair plans.
 
 Run: ``.venv/bin/python benchmarks/motion.py [--ticks N] [--plans N]``. Prints one table.
 Both controller backends run on the same target stream in the same process; a
-tick is timed end to end (FK, Jacobians, QP build, solve). The plan row needs
-``motion.planner`` and is skipped if it is not importable.
+tick is timed end to end (FK, Jacobians, QP build, solve). The plan rows
+(every pair of Phi, both backends, and the plan check alone) come from
+``benchmarks/motion_plans.py``.
 """
 
 from __future__ import annotations
@@ -93,29 +94,22 @@ def bench_segments(model: RobotModel, n: int) -> tuple[np.ndarray, np.ndarray, i
     return np.array(servo_t), np.array(topp_t), int(np.mean(sizes))
 
 
-def bench_plans(model: RobotModel, n: int) -> np.ndarray | None:
-    """Times (s) of full primitive-pair plans, if part B's planner is importable."""
-    try:
-        from motion.planner import Planner  # optional: built by motion part B
-        from plugins.states import Primitive
-    except ImportError:
-        print("(plan row skipped: motion.planner is not importable)")
-        return None
-    try:
-        planner = Planner(model, model.cell, backend="osqp")
-        rng = np.random.default_rng(2)
-        times = []
-        for _ in range(n):
-            at = tuple(rng.uniform([0.45, -0.2, 0.02], [0.65, 0.2, 0.02]).tolist())
-            t0 = time.perf_counter()
-            planner.plan_primitive(
-                Primitive.GRASP, at, height_m=0.2, complementary=Primitive.LIFT
-            )
-            times.append(time.perf_counter() - t0)
-        return np.array(times)
-    except Exception as exc:
-        print(f"(plan row skipped: {type(exc).__name__}: {exc})")
-        return None
+def plan_rows(repeats: int) -> list[tuple[str, str, str, str]]:
+    """Full primitive-pair plans per pair for both backends (benchmarks/motion_plans.py)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(
+        "motion_plans_bench", Path(__file__).with_name("motion_plans.py")
+    )
+    assert spec is not None and spec.loader is not None
+    plans = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(plans)
+    out = []
+    for backend in ("osqp", "placo"):
+        for name, med_ms, p99_ms in plans.rows(repeats, backend):
+            note = "target median <= 30 ms" if name.startswith("plan, any") else ""
+            out.append((name, f"{med_ms:9.2f} ms", f"{p99_ms:9.2f} ms", note))
+    return out
 
 
 def us(x: float) -> str:
@@ -133,14 +127,13 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--ticks", type=int, default=5000)
     ap.add_argument("--segments", type=int, default=40)
-    ap.add_argument("--plans", type=int, default=20)
+    ap.add_argument("--plans", type=int, default=10, help="repeats per pair")
     args = ap.parse_args()
     model = RobotModel.load()
     targets = target_stream(args.ticks)
     ticks = bench_ticks(model, ("osqp", "placo"), targets)
     (t_osqp, c_osqp), (t_placo, c_placo) = ticks["osqp"], ticks["placo"]
     servo_t, topp_t, m = bench_segments(model, args.segments)
-    plans = bench_plans(model, args.plans)
     rows = [
         (
             "controller tick osqp",
@@ -185,28 +178,11 @@ def main() -> None:
             f"{len(topp_t)} segments",
         ),
     ]
-    if plans is not None:
-        rows.append(
-            (
-                "plan grasp+lift (osqp)",
-                ms(np.median(plans)),
-                ms(np.percentile(plans, 99)),
-                "target median <= 30 ms",
-            )
-        )
-    else:
-        rows.append(
-            (
-                "plan grasp+lift",
-                "      n/a",
-                "      n/a",
-                "motion.planner not available",
-            )
-        )
-    print(f"{'row':28s} {'median':>12s} {'p99':>12s}  note")
-    print("-" * 76)
+    rows += plan_rows(args.plans)
+    print(f"{'row':36s} {'median':>12s} {'p99':>12s}  note")
+    print("-" * 84)
     for name, med, p99, note in rows:
-        print(f"{name:28s} {med:>12s} {p99:>12s}  {note}")
+        print(f"{name:36s} {med:>12s} {p99:>12s}  {note}")
     load = os.getloadavg()
     print(
         f"({len(targets)} ticks per backend; {args.segments} segments; {args.plans} plans;"
