@@ -164,21 +164,34 @@ def _expect(
     )
 
 
+def _assert_same_run(
+    a: tuple[Learner, list[Any]],
+    b: tuple[Learner, list[Any]],
+    diverged: str,
+    state_differs: str,
+) -> None:
+    """Two (learner, trace) runs made the same choices and ended in the same state."""
+    (first, trace_a), (second, trace_b) = a, b
+    if trace_a != trace_b:
+        at = _first_difference(trace_a, trace_b)
+        raise AssertionError(
+            f"{first.name}: {diverged} at step {at}: {trace_a[at]} vs {trace_b[at]}"
+        )
+    if _state_json(first) != _state_json(second):
+        raise AssertionError(f"{first.name}: {state_differs}")
+
+
 def check_reproducible(factory: Callable[..., Learner], **kwargs: Any) -> None:
     """Same seed, same task: same selections and the same final state_dict."""
     first, second = factory(seed=SEED, **kwargs), factory(seed=SEED, **kwargs)
     trace_a = run(first, ScriptedTask(SEED), REPRO_STEPS)
     trace_b = run(second, ScriptedTask(SEED), REPRO_STEPS)
-    if trace_a != trace_b:
-        at = _first_difference(trace_a, trace_b)
-        raise AssertionError(
-            f"{first.name}: two runs with seed {SEED} diverge at step {at}: "
-            f"{trace_a[at]} vs {trace_b[at]}"
-        )
-    if _state_json(first) != _state_json(second):
-        raise AssertionError(
-            f"{first.name}: same seed, same choices, different state_dict"
-        )
+    _assert_same_run(
+        (first, trace_a),
+        (second, trace_b),
+        f"two runs with seed {SEED} diverge",
+        "same seed, same choices, different state_dict",
+    )
 
 
 def check_resume(factory: Callable[..., Learner], **kwargs: Any) -> None:
@@ -203,16 +216,12 @@ def check_resume(factory: Callable[..., Learner], **kwargs: Any) -> None:
     task_copy = copy.deepcopy(task)
     trace_a = run(original, task, RESUME_STEPS)
     trace_b = run(restored, task_copy, RESUME_STEPS)
-    if trace_a != trace_b:
-        at = _first_difference(trace_a, trace_b)
-        raise AssertionError(
-            f"{original.name}: after save/load the run diverges at step {at} "
-            f"({trace_a[at]} vs {trace_b[at]}); is the generator state saved?"
-        )
-    if _state_json(original) != _state_json(restored):
-        raise AssertionError(
-            f"{original.name}: after save/load the final state differs"
-        )
+    _assert_same_run(
+        (original, trace_a),
+        (restored, trace_b),
+        "after save/load (is the generator state saved?) the run diverges",
+        "after save/load the final state differs",
+    )
 
 
 def check_index_range(factory: Callable[..., Learner], **kwargs: Any) -> None:
