@@ -121,6 +121,10 @@ def test_bad_input_exits_2(rendered, tmp_path, capsys):
     cv2.imwrite(str(zero), np.zeros((480, 640), np.uint16))
     small = tmp_path / "small.png"
     cv2.imwrite(str(small), np.ones((240, 320), np.uint16))
+    depth8 = tmp_path / "depth8.png"
+    cv2.imwrite(str(depth8), np.full((480, 640), 100, np.uint8))
+    junk = tmp_path / "junk.png"
+    junk.write_bytes(b"not an image at all")
     color, depth, k = (
         str(rendered["color"]),
         str(rendered["depth"]),
@@ -129,6 +133,8 @@ def test_bad_input_exits_2(rendered, tmp_path, capsys):
     cases = [
         (["perceive", str(tmp_path / "missing.png")], "not found"),
         (["perceive", str(empty)], "empty"),
+        (["perceive", str(junk)], "not a readable image"),
+        (["perceive", color, "--depth", str(depth8), "--intrinsics", k], "uint8"),
         (["perceive", color, "--depth", str(small), "--intrinsics", k], "320x240"),
         (["perceive", color, "--depth", str(zero), "--intrinsics", k], "all zero"),
         (["perceive", color, "--depth", depth], "intrinsics"),
