@@ -207,6 +207,10 @@ def test_occluded_labels_and_hidden_object_still_classify():
     hidden = perceive(replace(scene, cube_center_m=None))
     assert hidden.state == S.OPENED and hidden.primary_points == ()
     assert "object not visible" in hidden.reason and hidden.object_point is None
+    assert len(hidden.complementary_points) == 9
+    # No action is possible: the contract refuses a space with no primary point.
+    with pytest.raises(InvalidValueError, match="n_primary"):
+        ActionSpace.for_observation(hidden)
 
 
 def test_no_bag_after_a_non_carry_state_is_an_error():
