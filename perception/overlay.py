@@ -67,13 +67,13 @@ def draw_overlay(color_bgr: np.ndarray, analysis: Analysis) -> np.ndarray:
                 (255, 0, 0),
                 1,
             )
+    if obs.object_point is not None:  # under P_s: in s2 the object is P_s2
+        u, v = (round(c) for c in obs.object_point.pixel_uv)
+        cv2.drawMarker(out, (u, v), (0, 255, 255), cv2.MARKER_TILTED_CROSS, 12, 2)
     for p in obs.primary_points:
         u, v = (round(c) for c in p.pixel_uv)
         cv2.circle(out, (u, v), 3, (0, 0, 255), -1)
         cv2.circle(out, (u, v), 4, (255, 255, 255), 1)
-    if obs.object_point is not None:
-        u, v = (round(c) for c in obs.object_point.pixel_uv)
-        cv2.drawMarker(out, (u, v), (0, 255, 255), cv2.MARKER_TILTED_CROSS, 12, 2)
     text = (
         f"{obs.state.label} {obs.state.name}  bag {obs.bag_area_px:.0f}  "
         f"opening {obs.opening_area_px:.0f}  cube {obs.cube_area_px:.0f} px"
