@@ -15,7 +15,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, TypeVar
 
-from plugins.errors import ConfigError
+from plugins.errors import ConfigError, InvalidValueError
 
 T = TypeVar("T")
 
@@ -92,6 +92,8 @@ def from_mapping(cls: type[T], data: Mapping[str, Any], source: str) -> T:
         return cls(**kwargs)
     except ConfigError:
         raise
+    except InvalidValueError as exc:  # a setting's own check: name the key
+        raise ConfigError(source, str(exc), exc.name) from exc
     except (TypeError, ValueError) as exc:
         raise ConfigError(source, str(exc)) from exc
 
