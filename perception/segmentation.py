@@ -67,8 +67,17 @@ class SegmentationSettings:
             if any(a > b for a, b in zip(lo, hi, strict=True)):
                 raise InvalidValueError(f"{name}_hsv_lower", (lo, hi), "lower <= upper")
         for name in ("open_kernel_px", "close_kernel_px"):
-            if getattr(self, name) < 0:
-                raise InvalidValueError(name, getattr(self, name), "a kernel size >= 0")
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                raise InvalidValueError(name, value, "an integer kernel size >= 0")
+        for name in ("min_bag_area_px", "min_label_area_px", "min_cube_area_px"):
+            value = getattr(self, name)
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, int | float)
+                or value < 0
+            ):
+                raise InvalidValueError(name, value, "an area >= 0 px")
         if self.roi_px is not None and (
             len(self.roi_px) != 4
             or self.roi_px[0] < 0

@@ -57,6 +57,10 @@ def test_settings_validation():
         SegmentationSettings(cube_hsv_lower=(30, 0, 0), cube_hsv_upper=(20, 255, 255))
     with pytest.raises(InvalidValueError, match="roi_px"):
         SegmentationSettings(roi_px=(0, 0, 0, 10))
+    with pytest.raises(InvalidValueError, match="open_kernel_px"):
+        SegmentationSettings(open_kernel_px=2.5)
+    with pytest.raises(InvalidValueError, match="min_cube_area_px"):
+        SegmentationSettings(min_cube_area_px=-1.0)
     with pytest.raises(InvalidValueError, match="roi_px"):
         segment(
             np.zeros((10, 10, 3), np.uint8), SegmentationSettings(roi_px=(20, 0, 5, 5))
