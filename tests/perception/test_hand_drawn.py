@@ -3,9 +3,13 @@
 import cv2
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from perception.frames import RGBDFrame
+from perception.geometry import default_camera
 from perception.pipeline import Perceiver
+from plugins.actions import DEFAULT_ACTION_SIZES
 from plugins.states import TaskState as S
 
 
@@ -74,3 +78,49 @@ def test_hand_drawn_frames(case, state, rule):
         assert obs.object_point.pixel_uv == pytest.approx((318, 190), abs=1.0)
     elif case != "s4":
         assert obs.object_point.pixel_uv == pytest.approx((535, 75), abs=1.0)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    bags=st.lists(
+        st.lists(
+            st.tuples(st.integers(0, 639), st.integers(0, 479)), min_size=3, max_size=7
+        ),
+        max_size=2,
+    ),
+    labels=st.lists(
+        st.tuples(st.integers(0, 639), st.integers(0, 479), st.integers(2, 14)),
+        max_size=9,
+    ),
+    cubes=st.lists(
+        st.tuples(st.integers(0, 639), st.integers(0, 479), st.integers(3, 40)),
+        max_size=2,
+    ),
+    holes=st.floats(0.0, 0.9),
+    seed=st.integers(0, 2**16),
+)
+def test_any_drawn_frame_classifies_with_fixed_point_counts(
+    bags, labels, cubes, holes, seed
+):
+    """Random bags, labels and cubes: a state and reason, and P/D counts of DEFAULT_ACTION_SIZES."""
+    img = np.zeros((480, 640, 3), np.uint8)
+    for pts in bags:
+        cv2.fillPoly(img, [np.array(pts, np.int32)], (240, 240, 240))
+    for u, v, r in labels:
+        cv2.circle(img, (u, v), r, (40, 220, 120), -1)
+    for u, v, side in cubes:
+        cv2.rectangle(img, (u, v), (u + side, v + side), (30, 30, 220), -1)
+    rng = np.random.default_rng(seed)
+    depth = rng.uniform(0.9, 1.2, (480, 640)).astype(np.float32)
+    depth[rng.random((480, 640)) < holes] = 0.0  # scattered holes, not whole windows
+    camera = default_camera()
+    obs = Perceiver(camera=camera).perceive(RGBDFrame(img, depth, camera.intrinsics))
+    assert obs.reason.startswith(obs.state.label)
+    counts = (len(obs.primary_points), len(obs.complementary_points))
+    if obs.state.is_terminal:
+        assert counts == (0, 0)
+    elif obs.state == S.OPENED and obs.object_point is None:
+        assert counts == (0, DEFAULT_ACTION_SIZES[S.OPENED][1])
+    else:
+        assert counts == DEFAULT_ACTION_SIZES[obs.state]
+        assert all(p.position_m is not None for p in obs.primary_points)
