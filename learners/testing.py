@@ -13,8 +13,8 @@ AssertionError with a message saying what failed when:
   on default and on small odd-sized spaces, over many steps;
 - a learner accepts bad arguments: actions asked for in s4 / s5
   (TerminalStateError), an action index outside the space (ActionIndexError),
-  a NaN or infinite reward (InvalidValueError), or changes its state when
-  rejecting them.
+  a NaN or infinite reward or the space of another state (InvalidValueError),
+  or changes its state when rejecting them.
 
 Use it in a plugin's own tests::
 
@@ -275,6 +275,18 @@ def check_rejects_bad_arguments(factory: Callable[..., Learner], **kwargs: Any) 
             ),
             f"update with reward {bad_reward}",
         )
+    # The space of another state would silently mix up two states' indices.
+    for call, what in (
+        (lambda: learner.select(TaskState.FOLDED, s1), "select(s0, space of s1)"),
+        (lambda: learner.greedy(TaskState.FOLDED, s1), "greedy(s0, space of s1)"),
+        (
+            lambda: learner.update(
+                TaskState.FOLDED, s1, 0, 0.5, TaskState.EXPANDED, s1
+            ),
+            "update(s0, space of s1, ...)",
+        ),
+    ):
+        _expect(learner, InvalidValueError, call, what)
     if _state_json(learner) != before:
         raise AssertionError(
             f"{learner.name}: a rejected call changed the learner's state"

@@ -6,7 +6,7 @@ import pytest
 import learners.plugin
 from learners.pi_learning import PiLearner
 from learners.testing import check_learner
-from plugins import Learner, load_plugins
+from plugins import ActionSpace, Learner, load_plugins
 
 REGISTRY = load_plugins([("bagbot.learners", learners.plugin)], autoload=False).learners
 
@@ -71,9 +71,18 @@ class _AcceptsNaN(PiLearner):
         super().update(state, space, action, reward, next_state, next_space)
 
 
+class _IgnoresSpaceState(PiLearner):
+    def select(self, state, space):
+        # bug: rebuilds the space for the state it was asked about
+        return super().select(
+            state, ActionSpace(state, space.n_primary, space.n_complementary)
+        )
+
+
 @pytest.mark.parametrize(
     ("cls", "message"),
     [
+        (_IgnoresSpaceState, r"select\(s0, space of s1\) was accepted"),
         (_ForgetsGenerator, "state_dict differs right after loading"),
         (_GlobalRandom, "diverge"),
         (_OffByOne, "expected an int in"),
