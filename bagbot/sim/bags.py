@@ -52,17 +52,17 @@ class BagDynamics:
     folded_fraction: tuple[float, float] = (0.48, 0.6)
     unfolded_fraction: tuple[float, float] = (0.86, 1.0)
     # unfold (s0)
-    unfold_p_max: float = 0.97
-    unfold_center: tuple[float, float] = (0.5, -0.5)
+    unfold_p_max: float = 0.93
+    unfold_center: tuple[float, float] = (0.6, -0.6)
     unfold_sigma: float = 0.4
     lift_height_opt_m: float = 0.30
     lift_height_sigma_m: float = 0.06
     # one-layer grasp (s1)
-    layer_p_max: float = 0.99
-    layer_center_u: float = 0.34
-    layer_sigma_u: float = 0.3
+    layer_p_max: float = 0.995
+    layer_center_u: float = 0.45
+    layer_sigma_u: float = 0.35
     tip_offset_opt_m: float = 0.0
-    tip_sigma_m: float = 0.003
+    tip_sigma_m: float = 0.0035
     surface_sigma_m: float = 0.0008
     # opening (s1 drag)
     drag_opt: tuple[float, float] = (0.05, -1.15)
@@ -77,7 +77,7 @@ class BagDynamics:
     pick_radius_m: float = 0.03
     # carry (s3)
     carry_p_max: float = 0.995
-    carry_center: tuple[float, float] = (0.0, 0.6)
+    carry_center: tuple[float, float] = (0.3, 0.6)
     carry_sigma: float = 0.9
     # 1: a Gaussian; 2: a flat-topped bump (many close points hold the layer well)
     carry_flatness: float = 4.0
@@ -105,7 +105,7 @@ BAG2 = dataclasses.replace(
     width_m=0.25,
     opening_length_m=0.23,
     thickness_m=0.010,
-    tip_sigma_m=0.0018,
+    tip_sigma_m=0.002,
     place_sigma_m=0.016,
 )
 # Bag 3: cotton like Bag 1, a different size (narrower, longer opening).
