@@ -17,7 +17,7 @@ from pathlib import Path
 
 from bagbot import experiments, report
 from bagbot.cli.experiment_cmd import write_outputs
-from bagbot.cli.run_options import print_json
+from bagbot.cli.run_options import print_json, quiet_refused_plans
 from plugins.errors import InvalidValueError
 
 
@@ -51,6 +51,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the short matrix and print the tables."""
+    quiet_refused_plans(args)
     try:
         budgets = tuple(int(v) for v in args.budgets.split(",") if v.strip())
     except ValueError:

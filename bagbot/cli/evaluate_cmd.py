@@ -15,6 +15,7 @@ from bagbot.cli.run_options import (
     interactive,
     print_json,
     progress_bar,
+    quiet_refused_plans,
 )
 from bagbot.registry import default_plugins
 from learners.persistence import load_learner
@@ -35,6 +36,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Load the run's config and learner, evaluate, print."""
+    quiet_refused_plans(args)
     run_dir = Path(args.run_dir)
     config = runner.load_run_config(run_dir)
     learner_path = run_dir / runner.LEARNER_NAME

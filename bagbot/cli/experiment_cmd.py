@@ -22,6 +22,7 @@ from bagbot.cli.run_options import (
     interactive,
     print_json,
     progress_bar,
+    quiet_refused_plans,
 )
 from plugins.errors import InvalidValueError
 
@@ -107,6 +108,7 @@ def write_outputs(summary: dict[str, Any], out: Path) -> dict[str, str]:
 
 def run(args: argparse.Namespace) -> int:
     """Run the paper's matrix and report."""
+    quiet_refused_plans(args)
     budgets = _int_list(args.budgets)
     learners = tuple(v.strip() for v in args.learners.split(",") if v.strip())
     bags = tuple(v.strip() for v in args.bags.split(",") if v.strip())

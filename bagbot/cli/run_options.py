@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -71,6 +72,12 @@ def config_from_args(args: argparse.Namespace) -> RunConfig:
     if args.world:
         changes["world"] = args.world
     return config.replace(**changes)
+
+
+def quiet_refused_plans(args: argparse.Namespace) -> None:
+    """Refused plans are part of learning (logged per step): keep the planner's warnings off unless -v."""
+    if not getattr(args, "verbose", 0):
+        logging.getLogger("motion.planner").setLevel(logging.ERROR)
 
 
 def print_json(data: Any) -> None:

@@ -21,6 +21,7 @@ from bagbot.cli.run_options import (
     interactive,
     print_json,
     progress_bar,
+    quiet_refused_plans,
     robot_time_text,
 )
 from plugins.errors import ConfigError
@@ -85,6 +86,7 @@ def summary_lines(summary: dict[str, Any]) -> list[str]:
 
 def run(args: argparse.Namespace) -> int:
     """Train (or resume) and print the summary."""
+    quiet_refused_plans(args)
     gate = ask_gate if args.human_gate else None
     show = interactive(args)
     if args.resume:
