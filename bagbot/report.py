@@ -199,6 +199,11 @@ def plot_curves(summary: dict[str, Any], path: str | Path, window: int = 5) -> P
     import numpy as np
 
     fig, axes = plt.subplots(2, 2, figsize=(11, 7.5))
+    palette = plt.get_cmap("tab20").colors
+    colours = {
+        label: palette[(2 * i) % 20 + (i // 10) % 2]
+        for i, label in enumerate(summary["rows"])
+    }
     for k, (ax, state) in enumerate(
         zip(axes.flat, ("s0", "s1", "s2", "s3"), strict=True)
     ):
@@ -210,7 +215,12 @@ def plot_curves(summary: dict[str, Any], path: str | Path, window: int = 5) -> P
             smooth = np.convolve(curve, np.ones(w) / w, mode="valid")
             style = "-" if r["learner"] == "pi-learning" else "--"
             ax.plot(
-                np.arange(w, len(curve) + 1), smooth, style, label=label, linewidth=1.4
+                np.arange(w, len(curve) + 1),
+                smooth,
+                style,
+                color=colours[label],
+                label=label,
+                linewidth=1.4,
             )
         ax.set_title(STEP_TITLES[k])
         ax.set_xlabel("training step in this state")
