@@ -1,13 +1,13 @@
 """``bagbot demo``: the README's main job, a short run of the paper's experiments on the sim bag.
 
-Trains Pi-learning ("Ours") for 10, 30 and 50 steps per state and Q-learning
-for 50 on the simulated Bag 1 (rendered RGB-D frames, the perception
+Trains Pi-learning ("Ours") for 100, 50, 30 and 10 steps per state and
+Q-learning for 100 on the simulated Bag 1 (rendered RGB-D frames, the perception
 pipeline, the motion planner and the dry-run arm, as in a real run), then
 evaluates each learner (10 attempts per step, from step 1, from step 2) and
-Ours(50) on Bags 1-3, prints Tables 2-5 with the paper's real-robot figures
+Ours(100) on Bags 1-3, prints Tables 2-5 with the paper's real-robot figures
 beside them, the estimated robot time, and writes the Fig. 6 learning curves
-(PNG) and a JSON summary. About one to three minutes on two cores; the full
-matrix is ``bagbot experiment paper``.
+(PNG) and a JSON summary. One seed, about a minute on two cores; the
+full matrix over several seeds is ``bagbot experiment paper``.
 """
 
 from __future__ import annotations
@@ -30,8 +30,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument(
         "--budgets",
-        default="10,30,50",
-        help="Ours training steps per state (default 10,30,50)",
+        default="100,50,30,10",
+        help="Ours training steps per state (default 100,50,30,10)",
     )
     parser.add_argument("--seed", type=int, default=0, help="seed (default 0)")
     parser.add_argument(

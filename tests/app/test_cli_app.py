@@ -179,8 +179,8 @@ def test_the_readme_demo(tmp_path, capsys):
         "Table 3",
         "Table 4",
         "Table 5",
-        "Ours (50)",
-        "Q-learning (50)",
+        "Ours (100)",
+        "Q-learning (100)",
         "173 min",
     ):
         assert needle in text
