@@ -114,7 +114,7 @@ def test_twenty_kills_and_resumes_equal_the_uninterrupted_run(tmp_path):
 @pytest.mark.slow
 def test_sixty_kills_and_resumes(tmp_path):
     """60 SIGKILLs over a longer run (slow)."""
-    _check_against_uninterrupted(tmp_path, steps=25, seed=3, kills=60)
+    _check_against_uninterrupted(tmp_path, steps=60, seed=3, kills=60)
 
 
 @pytest.mark.slow
