@@ -8,6 +8,10 @@ Ours(100) on Bags 1-3, prints Tables 2-5 with the paper's real-robot figures
 beside them, the estimated robot time, and writes the Fig. 6 learning curves
 (PNG) and a JSON summary. One seed, about a minute on two cores; the
 full matrix over several seeds is ``bagbot experiment paper``.
+
+``bagbot demo --toy`` (or any of the toy's ``--learner``, ``--steps-per-state``,
+``--runs``) runs the learners alone on the toy stand-in ``bagbot.toy`` instead
+(see ``bagbot.cli.demo_toy``).
 """
 
 from __future__ import annotations
@@ -46,11 +50,39 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument(
         "--json", action="store_true", help="print machine-readable JSON only"
     )
+    toy = parser.add_argument_group(
+        "toy stand-in",
+        "any of these runs the learners alone on bagbot.toy (seconds, no sim world)",
+    )
+    toy.add_argument("--toy", action="store_true", help="run the toy stand-in")
+    toy.add_argument(
+        "--learner", action="append", metavar="NAME", help="toy: a learner (repeatable)"
+    )
+    toy.add_argument(
+        "--steps-per-state", type=int, metavar="N", help="toy: training steps per state"
+    )
+    toy.add_argument(
+        "--runs", type=int, help="toy: training runs averaged per learner (default 5)"
+    )
     parser.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run the short matrix and print the tables."""
+    """Run the short matrix and print the tables (or the toy stand-in)."""
+    toy_flags = (args.learner, args.steps_per_state, args.runs)
+    if args.toy or any(flag is not None for flag in toy_flags):
+        from bagbot.cli.demo_toy import run_toy
+
+        toy_args = argparse.Namespace(
+            learner=args.learner,
+            steps_per_state=100
+            if args.steps_per_state is None
+            else args.steps_per_state,
+            runs=5 if args.runs is None else args.runs,
+            seed=args.seed,
+            json=args.json,
+        )
+        return run_toy(toy_args)
     quiet_refused_plans(args)
     try:
         budgets = tuple(int(v) for v in args.budgets.split(",") if v.strip())
