@@ -5,9 +5,9 @@ The sparsity pattern is fixed at construction: the upper triangle of the dense
 box) over the S x 7 sphere z-Jacobians, keeping only entries the serial chain
 can make non-zero (joint k moves a sphere on link j only if k < j). Every tick
 writes new values into that pattern (``update_data_vec`` for q, l, u;
-``update_data_mat`` for P and the sphere entries of A, on the extension object
-under ``osqp.OSQP``, whose Python ``update()`` / ``solve()`` wrappers cost more
-than the solve) and solves warm-started from the previous solution.
+``update_data_mat`` for P and the sphere entries of A, through
+``motion.controller.osqp_access``: osqp's extension object when present, its
+public API otherwise) and solves warm-started from the previous solution.
 
 Tolerances: ``eps_abs`` 1e-5 with ``eps_rel`` 0 bounds every row's residual by
 1e-5 (no polishing needed); the sphere rows are tightened by
@@ -25,6 +25,7 @@ import scipy.sparse as sp
 from numpy.typing import NDArray
 
 from motion.cell import Cell
+from motion.controller import osqp_access
 from motion.controller.base import CartesianController, ControllerSettings
 from motion.model import RobotModel
 
@@ -108,17 +109,11 @@ class OsqpController(CartesianController):
         self._row_lo = self._l[n:]
         self._neg_dq_max = -self.dq_max
         self._p_take = self._p_rows * n + self._p_cols
-        # the wrapper's update()/solve() cost ~20 us of Python per tick; the
-        # extension object underneath takes the same arrays directly
-        self._ext = self._solver._solver
-        ext_mod = self._solver.ext
+        # the private extension object when it is there, else the public API
+        self._access = osqp_access.bind(self._solver)
         # an iterate cut short by max_iter is still used if it passes the row check
         # below (safety is checked, not assumed); infeasibility is never used
-        self._ok_status = (
-            ext_mod.osqp_status_type.OSQP_SOLVED,
-            ext_mod.osqp_status_type.OSQP_SOLVED_INACCURATE,
-            ext_mod.osqp_status_type.OSQP_MAX_ITER_REACHED,
-        )
+        self._ok_status = self._access.ok_status
 
     def reset(self, q: NDArray) -> None:
         """Set the configuration and clear the warm start."""
@@ -152,34 +147,30 @@ class OsqpController(CartesianController):
         jz = kin.sphere_jz
         lower, upper = self._l, self._u
         np.add(rhs, ROW_TIGHTENING_M, out=self._row_lo)
-        ext = self._ext
-        ext.update_data_vec(q=c, l=lower, u=upper)
-        # only the sphere entries of A change (the identity block stays)
-        ext.update_data_mat(
-            P_x=p_mat.take(self._p_take),
-            P_i=None,
-            A_x=jz.take(self._ax_take),
-            A_i=self._ax_jz_slots,
+        self._access.update(
+            c,
+            lower,
+            upper,
+            p_mat.take(self._p_take),
+            jz.take(self._ax_take),
+            self._ax_jz_slots,
         )
-        ext.solve()
-        info = ext.info
-        status_val = info.status_val
+        res = self._access.solve()
+        status_val = res.status_val
         ok = status_val in self._ok_status
         if ok:
-            dq = np.clip(ext.solution.x, lo, hi)
+            dq = np.clip(res.x, lo, hi)
             worst = float((jz @ dq - rhs).min())
             ok = worst >= -ROW_TOLERANCE and bool(np.isfinite(worst))
-            status = (
-                str(info.status) if ok else f"sphere row violated by {-worst:.3g} m"
-            )
+            status = res.status if ok else f"sphere row violated by {-worst:.3g} m"
         else:
-            status = str(info.status)
+            status = res.status
         if not ok:
             # standing still keeps every row that held before this tick
             log.debug("osqp tick rejected (%s); holding still", status)
             dq = np.zeros(n)
         si = self.info
-        si.ok, si.status, si.iterations = ok, status, int(info.iter)
+        si.ok, si.status, si.iterations = ok, status, res.iterations
         if ok:
             dq = self.verify_step(q, dq, contact)
         self.q = q + dq

@@ -279,3 +279,24 @@ def test_random_starts_and_targets_stay_safe(robot: RobotModel, name: str) -> No
                 assert np.all(ctrl.q <= ctrl.q_hi + 1e-9)
 
     prop()
+
+
+def test_osqp_public_api_fallback_matches_the_fast_path(
+    robot: RobotModel, monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture
+) -> None:
+    """Without osqp's private extension object the backend warns and steps identically."""
+    from motion.controller import osqp_access
+
+    fast = make_controller("osqp", robot)
+    assert fast._access.fast
+    monkeypatch.setattr(osqp_access, "EXT_METHODS", ("no_such_method",))
+    with caplog.at_level("WARNING", logger="motion.controller.osqp_access"):
+        slow = make_controller("osqp", robot)
+    assert not slow._access.fast and "public update()/solve()" in caplog.text
+    for ctrl in (fast, slow):
+        ctrl.reset(robot.home_q)
+    for target in TARGETS:
+        for _ in range(60):
+            dq_fast, dq_slow = fast.step(target), slow.step(target)
+            assert np.abs(dq_fast - dq_slow).max() < 1e-9
+            assert fast.info.ok == slow.info.ok

@@ -1,0 +1,140 @@
+"""How the ``osqp`` backend talks to one OSQP problem each tick.
+
+``osqp.OSQP.update()`` / ``solve()`` cost about 20 us of Python per tick; the
+extension object underneath (``OSQP._solver``, private in osqp 1.x) takes the
+same arrays directly. :func:`bind` uses it when it has every method the
+backend calls, and otherwise falls back to the public API with a warning, so
+an osqp release that renames it is slower, never wrong.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+import osqp
+from numpy.typing import NDArray
+
+log = logging.getLogger(__name__)
+
+#: Attributes of the private extension object the fast path uses.
+EXT_METHODS = ("update_data_vec", "update_data_mat", "solve", "info", "solution")
+#: Solver statuses whose iterate may be used (it is still row-checked).
+OK_STATUS_NAMES = ("OSQP_SOLVED", "OSQP_SOLVED_INACCURATE", "OSQP_MAX_ITER_REACHED")
+
+
+@dataclass(frozen=True)
+class TickResult:
+    """One solve: status value and text, iterations, primal solution (n,)."""
+
+    status_val: int
+    status: str
+    iterations: int
+    x: NDArray[np.float64]
+
+
+class SolverAccess(Protocol):
+    """Update the data of a set-up problem and solve it."""
+
+    ok_status: tuple[int, ...]
+    fast: bool
+
+    def update(
+        self,
+        q: NDArray,
+        lower: NDArray,
+        upper: NDArray,
+        p_x: NDArray,
+        a_x: NDArray,
+        a_i: NDArray,
+    ) -> None:
+        """New cost vector, bounds, all P values and the A values at ``a_i``."""
+        ...
+
+    def solve(self) -> TickResult:
+        """Solve warm-started from the previous solution."""
+        ...
+
+
+def _ok_status() -> tuple[int, ...]:
+    enum = getattr(osqp, "SolverStatus", None)  # osqp >= 1.0; constant() before
+    if enum is not None:
+        return tuple(int(getattr(enum, name)) for name in OK_STATUS_NAMES)
+    return tuple(int(osqp.constant(name)) for name in OK_STATUS_NAMES)
+
+
+class _Extension:
+    """The fast path: the extension object under ``osqp.OSQP``."""
+
+    fast = True
+
+    def __init__(self, ext: Any) -> None:
+        self._ext = ext
+        self.ok_status = _ok_status()
+
+    def update(
+        self,
+        q: NDArray,
+        lower: NDArray,
+        upper: NDArray,
+        p_x: NDArray,
+        a_x: NDArray,
+        a_i: NDArray,
+    ) -> None:
+        """See :class:`SolverAccess`."""
+        self._ext.update_data_vec(q=q, l=lower, u=upper)
+        self._ext.update_data_mat(P_x=p_x, P_i=None, A_x=a_x, A_i=a_i)
+
+    def solve(self) -> TickResult:
+        """See :class:`SolverAccess`."""
+        self._ext.solve()
+        info = self._ext.info
+        return TickResult(
+            int(info.status_val), str(info.status), int(info.iter), self._ext.solution.x
+        )
+
+
+class _Public:
+    """The public API: ``OSQP.update()`` and ``OSQP.solve(raise_error=False)``."""
+
+    fast = False
+
+    def __init__(self, solver: osqp.OSQP) -> None:
+        self._solver = solver
+        self.ok_status = _ok_status()
+
+    def update(
+        self,
+        q: NDArray,
+        lower: NDArray,
+        upper: NDArray,
+        p_x: NDArray,
+        a_x: NDArray,
+        a_i: NDArray,
+    ) -> None:
+        """See :class:`SolverAccess`."""
+        self._solver.update(q=q, l=lower, u=upper, Px=p_x, Ax=a_x, Ax_idx=a_i)
+
+    def solve(self) -> TickResult:
+        """See :class:`SolverAccess`."""
+        res = self._solver.solve(raise_error=False)
+        return TickResult(
+            int(res.info.status_val), str(res.info.status), int(res.info.iter), res.x
+        )
+
+
+def bind(solver: osqp.OSQP) -> SolverAccess:
+    """The fastest working access to the set-up ``solver``."""
+    ext = getattr(solver, "_solver", None)
+    missing = [m for m in EXT_METHODS if ext is None or not hasattr(ext, m)]
+    if not missing:
+        return _Extension(ext)
+    log.warning(
+        "osqp %s: the extension object lacks %s; using the public update()/solve() "
+        "(about 20 us slower per tick)",
+        getattr(osqp, "__version__", "?"),
+        ", ".join(missing),
+    )
+    return _Public(solver)
