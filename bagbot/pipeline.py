@@ -139,14 +139,22 @@ class Loop:
 
     @property
     def planner(self) -> Any:
-        """The motion planner on the default cell (only its primitive geometry when skipping)."""
+        """The motion planner on the world's cell (only its primitive geometry when skipping).
+
+        The real world carries the cell of its cell config (workspace box,
+        table, speed scaling); planning on that same cell keeps the plan and
+        the driver's re-check in agreement. Worlds without one get the default cell.
+        """
         if self._planner is None:
             if self.planning == "skip":
                 self._planner = _PrimitiveGeometry()
             else:
                 from motion.planner import Planner
 
-                self._planner = Planner(backend=self.config.sim.planner_backend)
+                self._planner = Planner(
+                    cell=getattr(self.world, "cell", None),
+                    backend=self.config.sim.planner_backend,
+                )
             if self.sim:
                 self.world.bag.fingertip_drop_m = self._planner.frame.fingertip_drop_m
         return self._planner

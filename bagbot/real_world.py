@@ -324,6 +324,8 @@ def make_real_world(
     )
     cell_config = cell_config if cell_config is not None else extra.get("cell_config")
     yes = bool(yes or extra.get("yes", False))
+    if camera_options is None:
+        camera_options = extra.get("camera_options")
     bag = (
         bag
         or extra.get("bag")
@@ -335,7 +337,7 @@ def make_real_world(
     if not cfg.calibrated and not allow_uncalibrated:
         raise ConfigError(
             cfg.source,
-            "no [camera] T_base_camera: calibrate the camera first (bagbot calibrate) and pass --cell-config",
+            "no [camera] T_base_camera: calibrate the camera first (bagbot calibrate) and pass --cell FILE.toml",
             "camera.T_base_camera",
         )
     plugins = plugins or default_plugins()

@@ -11,11 +11,13 @@ from pathlib import Path
 
 from bagbot import runner
 from bagbot.cli.run_options import (
+    add_real_options,
     add_run_options,
     interactive,
     print_json,
     progress_bar,
     quiet_refused_plans,
+    real_changes,
 )
 from bagbot.registry import default_plugins
 from learners.persistence import load_learner
@@ -31,6 +33,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "run_dir", metavar="RUN_DIR", help="a finished run directory (bagbot train)"
     )
     add_run_options(parser, training=False)
+    add_real_options(parser)
     parser.set_defaults(func=run)
 
 
@@ -49,6 +52,7 @@ def run(args: argparse.Namespace) -> int:
         "sim": {"bag": args.bag, "planning": args.planning, "observer": args.observer},
         "eval": {"attempts": args.attempts},
         "train": {"seed": args.seed},
+        "real": real_changes(args),
     }
     if args.world:
         changes["world"] = args.world

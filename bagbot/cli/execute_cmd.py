@@ -18,7 +18,6 @@ failed mid-way (the arm was stopped; the message says why); 130 interrupted.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import sys
 from typing import Any
 
@@ -103,7 +102,7 @@ def plan_joint_move(
     to every safety invariant (a straight joint move can still swing through
     the table, and then it is refused with PlanCheckError).
     """
-    from motion.check import assert_plan_safe
+    from motion.check import certify
     from motion.model import RobotModel
     from motion.timing import time_path
 
@@ -119,8 +118,7 @@ def plan_joint_move(
         segments=(Segment(Primitive.CARRY, name, traj, contact=False, tcp_m=tcp),),
         targets_m={name: tuple(float(v) for v in tcp[-1])},
     )
-    assert_plan_safe(plan, cell=cell)
-    return dataclasses.replace(plan, checked=True)
+    return certify(plan, cell=cell)
 
 
 def plan_home(q_from: Any, cell: Any) -> Plan | None:

@@ -51,6 +51,62 @@ def add_run_options(parser: argparse.ArgumentParser, training: bool = True) -> N
     )
 
 
+def add_real_options(parser: argparse.ArgumentParser) -> None:
+    """The real cell's flags (``--world real``); each sets a ``[real]`` field."""
+    real = parser.add_argument_group(
+        "real cell (--world real; see docs/running-on-the-robot.md)"
+    )
+    real.add_argument("--camera", help="camera: realsense (default) or files")
+    real.add_argument(
+        "--camera-file",
+        metavar="IMAGE",
+        help="files camera: the colour image (a depth file beside it: --depth-file)",
+    )
+    real.add_argument("--depth-file", metavar="FILE", help="files camera: depth image")
+    real.add_argument("--driver", help="arm driver (default lbr-ros2)")
+    real.add_argument("--gripper", help="gripper: robotiq (default) or none")
+    real.add_argument("--host", help="rosbridge host of the arm")
+    real.add_argument("--port", type=int, help="rosbridge port of the arm")
+    real.add_argument(
+        "--gripper-port",
+        metavar="PORT",
+        help="gripper serial device or tcp://HOST:PORT (Modbus TCP gateway)",
+    )
+    real.add_argument(
+        "--cell",
+        "--cell-config",
+        dest="cell",
+        metavar="FILE.toml",
+        help="cell config with the calibrated camera (bagbot calibrate writes it)",
+    )
+    real.add_argument(
+        "--yes",
+        action="store_true",
+        default=None,
+        help="move without asking before every plan (the human gate still asks)",
+    )
+
+
+def real_changes(args: argparse.Namespace) -> dict[str, Any]:
+    """The ``[real]`` fields the flags set (None: not given)."""
+    options = None
+    if getattr(args, "camera_file", None) or getattr(args, "depth_file", None):
+        options = {"color": args.camera_file}
+        if args.depth_file:
+            options["depth"] = args.depth_file
+    return {
+        "camera": getattr(args, "camera", None),
+        "camera_options": options,
+        "driver": getattr(args, "driver", None),
+        "gripper": getattr(args, "gripper", None),
+        "host": getattr(args, "host", None),
+        "port": getattr(args, "port", None),
+        "gripper_port": getattr(args, "gripper_port", None),
+        "cell_config": getattr(args, "cell", None),
+        "yes": getattr(args, "yes", None),
+    }
+
+
 def config_from_args(args: argparse.Namespace) -> RunConfig:
     """Defaults, then the TOML file, then the flags; validated."""
     config = (
@@ -68,6 +124,7 @@ def config_from_args(args: argparse.Namespace) -> RunConfig:
         "sim": sim,
         "train": train,
         "eval": {"attempts": args.attempts},
+        "real": real_changes(args),
     }
     if args.world:
         changes["world"] = args.world

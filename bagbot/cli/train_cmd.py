@@ -5,6 +5,12 @@ Examples::
     bagbot train --learner pi-learning --steps-per-state 100 --seed 3 --run-dir runs/ours100
     bagbot train --resume runs/ours100        # after a crash or Ctrl-C
     bagbot train --config run.toml --json
+    bagbot train --world real --camera realsense --driver lbr-ros2 --gripper robotiq
+        --host 192.168.1.10 --gripper-port /dev/ttyUSB0 --cell cell.toml
+
+On the real cell (``--world real``) the human gate ("valid step? [y/n]") is on
+unless ``--no-human-gate``; every plan is also shown and confirmed before it
+moves unless ``--yes``.
 """
 
 from __future__ import annotations
@@ -16,6 +22,7 @@ from typing import Any
 
 from bagbot import runner
 from bagbot.cli.run_options import (
+    add_real_options,
     add_run_options,
     config_from_args,
     interactive,
@@ -24,7 +31,10 @@ from bagbot.cli.run_options import (
     quiet_refused_plans,
     robot_time_text,
 )
-from plugins.errors import ConfigError
+from plugins.errors import BagbotError, ConfigError
+
+#: Worlds on which the human gate is on unless ``--no-human-gate``.
+GATED_WORLDS = ("real",)
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -33,6 +43,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "train", help="train a learner (resumable run directory)"
     )
     add_run_options(parser)
+    add_real_options(parser)
     parser.add_argument(
         "--run-dir",
         metavar="DIR",
@@ -43,8 +54,15 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument(
         "--human-gate",
-        action="store_true",
-        help='ask "valid step? [y/n]" before each update (real runs)',
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help='ask "valid step? [y/n]" before each update (default: on for --world real)',
+    )
+    parser.add_argument(
+        "--max-records",
+        type=int,
+        metavar="N",
+        help="stop after N step records (continue later with --resume)",
     )
     parser.add_argument(
         "--evaluate",
@@ -54,13 +72,25 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser.set_defaults(func=run)
 
 
+class GateClosedError(BagbotError):
+    """The human gate's input ended before an answer."""
+
+    def __init__(self) -> None:
+        super().__init__(
+            "human gate: input ended before a y/n answer; the run stopped (resume it with --resume)"
+        )
+
+
 def ask_gate(record: dict[str, Any]) -> bool:
     """The authors' human check before each update: "valid step? [y/n]"."""
     obs = record.get("observation", {})
     nxt = record.get("next_observation", {})
     prompt = f"{obs.get('state')} -> {nxt.get('state')} reward {record.get('reward')}: valid step? [y/n] "
     while True:
-        answer = input(prompt).strip().lower()
+        try:
+            answer = input(prompt).strip().lower()
+        except EOFError:  # no operator: stop rather than guess
+            raise GateClosedError() from None
         if answer in ("y", "yes"):
             return True
         if answer in ("n", "no"):
@@ -87,8 +117,11 @@ def summary_lines(summary: dict[str, Any]) -> list[str]:
 def run(args: argparse.Namespace) -> int:
     """Train (or resume) and print the summary."""
     quiet_refused_plans(args)
-    gate = ask_gate if args.human_gate else None
     show = interactive(args)
+    if args.max_records is not None and args.max_records < 1:
+        raise ConfigError(
+            "--max-records", f"{args.max_records!r} is not an integer >= 1"
+        )
     if args.resume:
         if args.run_dir:
             raise ConfigError(
@@ -96,15 +129,22 @@ def run(args: argparse.Namespace) -> int:
             )
         run_dir = Path(args.resume)
         config = runner.load_run_config(run_dir)
+        # --yes is never carried over from the killed run: say it again.
+        config = config.replace(real={"yes": bool(args.yes)})
+        if args.human_gate is not None:
+            config = config.replace(train={"human_gate": args.human_gate})
     else:
         config = config_from_args(args)
-        if args.human_gate:
-            config = config.replace(train={"human_gate": True})
+        gated = args.human_gate
+        if gated is None:
+            gated = config.world in GATED_WORLDS or config.train.human_gate
+        config = config.replace(train={"human_gate": bool(gated)})
         stamp = time.strftime("%Y%m%d-%H%M%S")
         run_dir = Path(
             args.run_dir
             or f"runs/{stamp}-{config.train.learner}-{config.train.steps_per_state}"
         )
+    gate = ask_gate if config.train.human_gate else None
     trainer_box: dict[str, Any] = {}
     with progress_bar(
         show and gate is None,
@@ -125,9 +165,21 @@ def run(args: argparse.Namespace) -> int:
             )
 
         if args.resume:
-            trainer = runner.resume(run_dir, gate=gate, progress=on_record)
+            trainer = runner.resume(
+                run_dir,
+                gate=gate,
+                progress=on_record,
+                max_records=args.max_records,
+                config=config,
+            )
         else:
-            trainer = runner.train(config, run_dir, gate=gate, progress=on_record)
+            trainer = runner.train(
+                config,
+                run_dir,
+                gate=gate,
+                progress=on_record,
+                max_records=args.max_records,
+            )
         trainer_box["t"] = trainer
     trainer = trainer_box["t"]
     summary = trainer.summary()

@@ -1,0 +1,94 @@
+"""The parts every run is made of: learner, world, action space, reward scales, robot time.
+
+Shared by training (:mod:`bagbot.training`) and evaluation
+(:mod:`bagbot.evaluation`), so both build and set up a world the same way.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
+
+from bagbot import task
+from bagbot.config import RunConfig
+from plugins.actions import ActionSpace
+from plugins.observation import Observation
+
+if TYPE_CHECKING:
+    from bagbot.pipeline import Loop
+
+#: World set-ups tried before accepting a state perception did not expect.
+SETUP_TRIES = 5
+
+#: The human gate: shown a step record, True keeps the step for learning.
+Gate = Callable[[dict[str, Any]], bool]
+
+
+def make_learner(config: RunConfig, plugins: Any = None) -> Any:
+    """The configured learner, seeded from the run seed."""
+    from bagbot.registry import default_plugins
+
+    plugins = plugins or default_plugins()
+    factory = plugins.learners.get(config.train.learner)
+    kwargs: dict[str, Any] = {"seed": config.train.seed}
+    fields = getattr(getattr(factory, "settings_class", None), "field_names", None)
+    if fields is not None and "steps_per_state" in fields():
+        kwargs["steps_per_state"] = config.train.steps_per_state
+    kwargs.update(config.train.learner_params)
+    return plugins.learners.create(config.train.learner, **kwargs)
+
+
+def make_world(config: RunConfig, seed: int, plugins: Any = None) -> Any:
+    """The configured world from the registry, called as ``factory(config=, seed=)``."""
+    from bagbot.registry import default_plugins
+
+    plugins = plugins or default_plugins()
+    return plugins.worlds.create(config.world, config=config, seed=seed)
+
+
+def robot_time_s(
+    config: RunConfig, motion_s: float, gripper_events: int, observations: int = 2
+) -> float:
+    """Estimated robot time of one step: motion + perception + gripper + settling."""
+    t = config.timing
+    return (
+        motion_s
+        + observations * t.perception_overhead_s
+        + gripper_events * t.gripper_overhead_s
+        + t.settle_overhead_s
+    )
+
+
+def action_space(obs: Observation) -> ActionSpace | None:
+    """The observation's action space, or None when nothing can be done (terminal, no points)."""
+    if obs.state.is_terminal or not obs.primary_points or not obs.complementary_points:
+        return None
+    return ActionSpace.for_observation(obs)
+
+
+def reward_scales(world: Any) -> task.RewardScales:
+    """Eq. 6's maxima from the world's bag profile."""
+    p = world.profile
+    return task.RewardScales(p.bag_area_max_px, p.opening_area_max_px)
+
+
+def set_up_step(
+    world: Any,
+    loop: Loop,
+    start_step: int,
+    timings: dict[str, float] | None = None,
+) -> tuple[Observation, int]:
+    """Set the world to task step ``start_step``'s start and observe it.
+
+    Tries up to :data:`SETUP_TRIES` set-ups until perception sees the expected
+    state with an action space; returns the last observation and the tries used.
+    """
+    expected = task.STEP_START_STATE[start_step]
+    obs = None
+    for tries in range(1, SETUP_TRIES + 1):
+        world.reset(start_step=start_step)
+        obs = loop.observe(timings)
+        if obs.state == expected and action_space(obs) is not None:
+            return obs, tries
+    assert obs is not None
+    return obs, SETUP_TRIES
