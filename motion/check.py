@@ -25,6 +25,7 @@ samples, which is how a position-controlled arm interpolates) and checked:
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -635,6 +636,32 @@ def assert_plan_safe(
     if violations:
         log.warning("plan check failed: %s", violations[:3])
         raise PlanCheckError(violations)
+
+
+def mark_passed(plan: Plan) -> Plan:
+    """``plan`` marked as passed and bound to its arrays (call only after a pass)."""
+    return dataclasses.replace(plan, checked=True, check_digest=plan.digest())
+
+
+def certify(
+    plan: Plan,
+    model_or_urdf: Any = None,
+    cell: Cell | None = None,
+    speed_scale: float | None = None,
+    start_q: NDArray | None = None,
+) -> Plan:
+    """Check ``plan`` (PlanCheckError on any violation) and return it certified."""
+    assert_plan_safe(plan, model_or_urdf, cell, speed_scale, start_q)
+    return mark_passed(plan)
+
+
+def refusal(plan: Plan) -> str:
+    """Why a driver must refuse ``plan`` ("" when it is certified)."""
+    if not plan.checked:
+        return "checked flag not set"
+    if plan.check_digest != plan.digest():
+        return "its arrays or events differ from the ones that passed the check"
+    return ""
 
 
 def check_arrays(

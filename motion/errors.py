@@ -68,9 +68,10 @@ class PlanCheckError(MotionError):
 class PlanNotCheckedError(MotionError):
     """A driver was handed a plan that has not passed the plan check."""
 
-    def __init__(self) -> None:
+    def __init__(self, detail: str = "") -> None:
         super().__init__(
             "refusing to execute a plan that has not passed the plan check"
+            + (f" ({detail})" if detail else "")
         )
 
 

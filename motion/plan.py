@@ -1,14 +1,21 @@
 """A plan: the timed segments and gripper events of one primitive pair.
 
 A plan is what the motion wing hands to a driver, and only after the
-independent plan check (``motion.check``) has passed it.
+independent plan check (``motion.check``) has passed it. The check's pass is
+bound to the arrays it checked: ``check_digest`` is a SHA-256 of every
+segment's arrays, flags and the gripper events, and drivers accept a plan only
+when ``is_certified()`` (checked and the digest still matches). The arrays are
+also read-only copies (``Trajectory``, ``Segment.tcp_m``).
 """
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import Any
+
+import numpy as np
 
 from motion.trajectory import Trajectory
 from plugins.states import Primitive
@@ -55,6 +62,12 @@ class Segment:
     contact: bool = False
     tcp_m: Any = None
 
+    def __post_init__(self) -> None:
+        if self.tcp_m is not None:  # a read-only copy, like the trajectory's arrays
+            tcp = np.array(self.tcp_m, dtype=float)
+            tcp.setflags(write=False)
+            object.__setattr__(self, "tcp_m", tcp)
+
 
 @dataclass(frozen=True)
 class Plan:
@@ -66,6 +79,24 @@ class Plan:
     gripper_events: tuple[GripperEvent, ...] = ()
     targets_m: dict[str, tuple[float, float, float]] = field(default_factory=dict)
     checked: bool = False
+    check_digest: str = ""
+
+    def digest(self) -> str:
+        """SHA-256 (hex) of what the plan check judges and a driver executes."""
+        h = hashlib.sha256()
+        for seg in self.segments:
+            tr = seg.trajectory
+            h.update(f"{seg.primitive}|{seg.name}|{bool(seg.contact)}|".encode())
+            for a in (tr.t, tr.q, tr.qd, tr.qdd):
+                h.update(f"{a.shape}".encode())
+                h.update(np.ascontiguousarray(a, dtype=float).tobytes())
+        for e in self.gripper_events:
+            h.update(f"|{e.after_segment}:{e.command}:{e.position}".encode())
+        return h.hexdigest()
+
+    def is_certified(self) -> bool:
+        """True when the plan passed the check and is unchanged since."""
+        return bool(self.checked) and self.check_digest == self.digest()
 
     @property
     def duration_s(self) -> float:

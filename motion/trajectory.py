@@ -2,6 +2,9 @@
 
 Shapes: ``t`` (N,) seconds from the segment start; ``q`` (N, 7) radians;
 ``qd`` (N, 7) rad/s; ``qdd`` (N, 7) rad/s^2.
+
+The arrays are private read-only copies: a trajectory that passed the plan
+check cannot be changed afterwards through a reference its maker kept.
 """
 
 from __future__ import annotations
@@ -30,14 +33,17 @@ class Trajectory:
         if t.size > 1 and np.any(np.diff(t) <= 0):
             raise InvalidValueError("t", "non-increasing", "strictly increasing times")
         for name in ("q", "qd", "qdd"):
-            a = np.asarray(getattr(self, name), dtype=float)
+            a = np.array(getattr(self, name), dtype=float)  # a copy of its own
             if a.ndim != 2 or a.shape[0] != t.size:
                 raise InvalidValueError(
                     name, a.shape, f"an array of shape ({t.size}, n_joints)"
                 )
             if not np.all(np.isfinite(a)):
                 raise InvalidValueError(name, "non-finite", "finite values")
+            a.setflags(write=False)
             object.__setattr__(self, name, a)
+        t = t.copy()
+        t.setflags(write=False)
         object.__setattr__(self, "t", t)
 
     @property

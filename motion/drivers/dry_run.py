@@ -21,6 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from motion.cell import Cell, load_cell
+from motion.check import refusal
 from motion.drivers.base import ExecutionResult, Gripper, GripperStatus, JointState
 from motion.errors import (
     DriverConnectionError,
@@ -182,8 +183,9 @@ class DryRunDriver:
             raise DriverConnectionError(
                 "dry-run", "not connected (call connect() first)"
             )
-        if not getattr(plan, "checked", False):
-            raise PlanNotCheckedError()
+        why = refusal(plan)
+        if why:
+            raise PlanNotCheckedError(why)
         if not plan.segments:
             raise InvalidValueError("plan", "no segments", "a plan with >= 1 segment")
         start = plan.segments[0].trajectory.q[0]

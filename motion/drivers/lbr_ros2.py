@@ -175,8 +175,12 @@ class LbrRos2Driver:
     # ---- execution -----------------------------------------------------
     def preflight(self, plan: Plan) -> None:
         """Every check that needs no motion: checked flag, re-check, box, joints, start pose."""
-        if not plan.checked:
-            raise PlanNotCheckedError()
+        if not plan.is_certified():
+            raise PlanNotCheckedError(
+                "checked flag not set"
+                if not plan.checked
+                else "changed since the check"
+            )
         recheck(plan, self.cell)
         s = self.settings
         for seg in plan.segments:

@@ -6,7 +6,6 @@ reads in one place.
 
 from __future__ import annotations
 
-import importlib
 import importlib.util
 import logging
 import time
@@ -16,6 +15,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from motion.check import assert_plan_safe
 from motion.drivers.lbr_settings import LbrRos2Settings
 from motion.drivers.transport import JOINT_STATE, RosTransport
 from motion.errors import DriverError
@@ -56,18 +56,12 @@ def scaled(traj: Trajectory, speed_scale: float, max_rate_hz: float) -> Trajecto
 
 
 def recheck(plan: Plan, cell: Any = None) -> None:
-    """Re-run the independent plan check (``motion.check``) when it is importable.
+    """Re-run the independent plan check (``motion.check``) just before motion.
 
     Raises PlanCheckError listing the violations; ``cell`` is the
     :class:`motion.cell.Cell` the plan was made for (None: the defaults).
     """
-    if importlib.util.find_spec("motion.check") is None:
-        log.warning(
-            "motion.check is not importable; relying on the plan's checked flag"
-        )
-        return
-    check = importlib.import_module("motion.check")
-    check.assert_plan_safe(plan, cell=cell)
+    assert_plan_safe(plan, cell=cell)
 
 
 def stop_after_loss(

@@ -42,6 +42,31 @@ def test_protocols_are_implemented(planner: Planner) -> None:
     assert isinstance(SimulatedGripper(), Gripper)
 
 
+def test_a_checked_plan_cannot_be_changed_afterwards(
+    planner: Planner, plan: Plan
+) -> None:
+    """Arrays are read-only copies; a plan rebuilt with other arrays keeps no valid pass."""
+    tr = plan.segments[0].trajectory
+    with pytest.raises(ValueError, match="read-only"):
+        tr.q[0, 0] += 0.5
+    with pytest.raises(ValueError, match="read-only"):
+        plan.segments[0].tcp_m[0, 2] = -1.0
+    source = np.array(tr.q)  # a trajectory copies what it is given
+    copy = type(tr)(tr.t, source, tr.qd, tr.qdd)
+    source[:, 1] -= 1.0
+    assert np.array_equal(copy.q, tr.q)
+    lowered = type(tr)(tr.t, tr.q - 0.3, tr.qd, tr.qdd)
+    seg = dataclasses.replace(plan.segments[0], trajectory=lowered)
+    forged = dataclasses.replace(plan, segments=(seg, *plan.segments[1:]))
+    assert forged.checked and not forged.is_certified() and plan.is_certified()
+    d = _driver(planner)
+    with pytest.raises(PlanNotCheckedError, match="differ from the ones that passed"):
+        d.execute(forged)
+    assert np.allclose(d.joint_state().position, planner.start_q)
+    with pytest.raises(PlanNotCheckedError, match="flag"):
+        d.execute(dataclasses.replace(plan, checked=False))
+
+
 def test_refuses_unchecked_and_misplaced_plans(planner: Planner, plan: Plan) -> None:
     """Unchecked plans, a wrong start pose and a closed connection are refused; nothing moves."""
     d = _driver(planner)

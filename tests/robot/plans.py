@@ -2,19 +2,15 @@
 
 The plans are short smooth moves (a cosine profile of 0.1 rad per joint at
 most, well inside every joint's position, velocity and acceleration limit)
-starting at the home pose. ``checked=True`` is set only after
-``motion.check.assert_plan_safe`` passes when the motion wing provides it; until
-then these plans are in-limit by construction (see the amplitudes below).
+starting at the home pose. They are certified (checked flag and digest) only
+through ``motion.check.certify``, i.e. after the plan check passes.
 """
 
 from __future__ import annotations
 
-import dataclasses
-import importlib
-import importlib.util
-
 import numpy as np
 
+from motion.check import certify
 from motion.plan import GripperCommand, GripperEvent, Plan, Segment
 from motion.trajectory import Trajectory
 from plugins.states import Primitive
@@ -72,7 +68,4 @@ def small_plan(
     )
     if not checked:
         return plan
-    if importlib.util.find_spec("motion.check") is not None:
-        check = importlib.import_module("motion.check")
-        check.assert_plan_safe(plan)
-    return dataclasses.replace(plan, checked=True)
+    return certify(plan)

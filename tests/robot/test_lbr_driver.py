@@ -145,6 +145,22 @@ def test_fault_unchecked_plan(rosbridge):
     assert not server.record.goals
 
 
+def test_fault_plan_changed_after_the_check(rosbridge):
+    """A checked plan whose segments were swapped afterwards (digest differs) never reaches the robot."""
+    import dataclasses
+
+    server = rosbridge()
+    driver = driver_for(server)
+    good = small_plan()
+    forged = dataclasses.replace(good, segments=good.segments[:1])  # keeps checked=True
+    try:
+        with pytest.raises(PlanNotCheckedError, match="changed since the check"):
+            driver.execute(forged)
+    finally:
+        driver.close()
+    assert not server.record.goals
+
+
 def test_fault_workspace_box(rosbridge):
     """A TCP path outside the configured box is refused before motion."""
     server = rosbridge()
