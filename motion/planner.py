@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 
 from motion.cartesian import PathSettings, servo_line, servo_settings
 from motion.cell import Cell, load_cell
-from motion.check import PlanChecker, checker_for
+from motion.check import PlanChecker, checker_for, mark_passed
 from motion.controller import ControllerSettings, make_controller
 from motion.errors import PlanCheckError, UnreachableTarget
 from motion.model import RobotModel
@@ -48,6 +48,8 @@ log = logging.getLogger(__name__)
 
 #: Joint step of the joint-space return path, rad (dense enough for the spline).
 RETURN_STEP_RAD = 0.05
+#: Height of the second fallback waypoint of the return above the start's TCP, m.
+RETURN_RISE_M = 0.2
 #: Clearance the servo keeps above every margin, m (the check allows 0).
 PLAN_CLEARANCE_BUFFER_M = 0.002
 #: Extra guard band of the servo beyond the cell's, rad (room for spline overshoot).
@@ -421,14 +423,7 @@ class Planner:
                 violations[:3],
             )
             raise PlanCheckError(violations)
-        return Plan(
-            primary=plan.primary,
-            complementary=plan.complementary,
-            segments=plan.segments,
-            gripper_events=plan.gripper_events,
-            targets_m=plan.targets_m,
-            checked=True,
-        )
+        return mark_passed(plan)
 
     def _servo(
         self, q: NDArray, target: Vec3, contact: bool, first: bool = False
@@ -493,7 +488,17 @@ class Planner:
     def _return(
         self, primitive: Primitive, q: NDArray, q0: NDArray, targets: dict[str, Vec3]
     ) -> list[Segment]:
-        """Rise to the approach height if low, then a joint-space move back to ``q0``."""
+        """Rise to the approach height if low, then back to ``q0``.
+
+        The way back is a straight joint-space move when that passes the check
+        on its own. Otherwise (the interpolated arm can bulge out of the box or
+        swing a finger low, about 1 % of random requests) it goes by a servoed
+        straight TCP line to the start's TCP position, tool down, inside the box
+        and above the table like every line, and then the short joint-space
+        move that turns the tool back to the start orientation; if that turn
+        still fails, the line goes to a point ``RETURN_RISE_M`` higher instead.
+        If neither passes, the direct move stays and the plan check refuses it.
+        """
         out: list[Segment] = []
         tcp = self.model.tcp_position(q)
         safe_z = self.frame.table_z_m + self.settings.approach_height_m
@@ -503,11 +508,54 @@ class Planner:
             q_path, path_tcp = self._servo(q, target, False)
             out.append(self._segment(primitive, "leave", q_path, path_tcp, False))
             q = out[-1].trajectory.q[-1]
-        steps = max(int(np.ceil(np.max(np.abs(q0 - q)) / RETURN_STEP_RAD)), 2)
-        q_path = (
-            q[None, :] + np.linspace(0.0, 1.0, steps + 1)[:, None] * (q0 - q)[None, :]
-        )
+        direct = self._joint_move(primitive, "return", q, q0)
+        if not self._violations(direct):
+            targets["return"] = tuple(float(v) for v in direct.tcp_m[-1])
+            out.append(direct)
+            return out
+        # by TCP lines: to the start's TCP, then (if the turn back is still
+        # unsafe there) to a point higher above it; the first that passes wins
+        home = self.model.tcp_position(q0)
+        top = self.cell.workspace_max_m[2] - 0.02  # stay a little inside the box
+        waypoints = [
+            home,
+            np.array([home[0], home[1], min(home[2] + RETURN_RISE_M, top)]),
+        ]
+        tried: list[Segment] = []
+        for k, waypoint in enumerate(waypoints):
+            name = "home_line" if k == 0 else "home_rise"
+            key = tuple(float(v) for v in waypoint)
+            log.debug(
+                "joint-space return fails the check; trying a TCP line to %s", key
+            )
+            try:
+                q_path, path_tcp = self._servo(q, key, False)
+            except UnreachableTarget:
+                continue
+            line = self._segment(primitive, name, q_path, path_tcp, False)
+            last = self._joint_move(primitive, "return", line.trajectory.q[-1], q0)
+            tried = [line, last]
+            if not self._violations(line) and not self._violations(last):
+                targets[f"{primitive.value}.{name}"] = key
+                break
+        if not tried:  # no line reached: the direct move; the plan check refuses it
+            tried = [direct]
+        targets["return"] = tuple(float(v) for v in tried[-1].tcp_m[-1])
+        return out + tried
+
+    def _joint_move(
+        self, primitive: Primitive, name: str, q_from: NDArray, q_to: NDArray
+    ) -> Segment:
+        """A timed straight joint-space segment from ``q_from`` to ``q_to``."""
+        steps = max(int(np.ceil(np.max(np.abs(q_to - q_from)) / RETURN_STEP_RAD)), 2)
+        frac = np.linspace(0.0, 1.0, steps + 1)[:, None]
+        q_path = q_from[None, :] + frac * (q_to - q_from)[None, :]
         _, tcp_path = self.checker.points(q_path)
-        targets["return"] = tuple(float(v) for v in tcp_path[-1])
-        out.append(self._segment(primitive, "return", q_path, tcp_path, False))
-        return out
+        return self._segment(primitive, name, q_path, tcp_path, False)
+
+    def _violations(self, segment: Segment) -> list:
+        """The check's violations of one free-motion segment on its own."""
+        tr = segment.trajectory
+        return self.checker.check_arrays(
+            tr.t, tr.q, tr.qd, tr.qdd, contact=False, speed_scale=self.speed_scale
+        )
