@@ -9,9 +9,10 @@ beside them, the estimated robot time, and writes the Fig. 6 learning curves
 (PNG) and a JSON summary. One seed, about a minute on two cores; the
 full matrix over several seeds is ``bagbot experiment paper``.
 
-``bagbot demo --toy`` (or any of the toy's ``--learner``, ``--steps-per-state``,
-``--runs``) runs the learners alone on the toy stand-in ``bagbot.toy`` instead
-(see ``bagbot.cli.demo_toy``).
+``bagbot demo --toy`` runs the learners alone on the toy stand-in
+``bagbot.toy`` instead (see ``bagbot.cli.demo_toy``); the toy's flags
+``--learner``, ``--steps-per-state`` and ``--runs`` need ``--toy`` (without it
+they are an error naming the flag, never a silent switch to the toy).
 """
 
 from __future__ import annotations
@@ -22,7 +23,14 @@ from pathlib import Path
 from bagbot import experiments, report
 from bagbot.cli.experiment_cmd import write_outputs
 from bagbot.cli.run_options import print_json, quiet_refused_plans
-from plugins.errors import InvalidValueError
+from plugins.errors import ConfigError, InvalidValueError
+
+#: The toy stand-in's flags (attribute, flag): valid only with --toy.
+TOY_FLAGS = (
+    ("learner", "--learner"),
+    ("steps_per_state", "--steps-per-state"),
+    ("runs", "--runs"),
+)
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -52,7 +60,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     )
     toy = parser.add_argument_group(
         "toy stand-in",
-        "any of these runs the learners alone on bagbot.toy (seconds, no sim world)",
+        "--toy runs the learners alone on bagbot.toy (seconds, no sim world); "
+        "the other flags here need --toy",
     )
     toy.add_argument("--toy", action="store_true", help="run the toy stand-in")
     toy.add_argument(
@@ -69,8 +78,14 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the short matrix and print the tables (or the toy stand-in)."""
-    toy_flags = (args.learner, args.steps_per_state, args.runs)
-    if args.toy or any(flag is not None for flag in toy_flags):
+    given = [flag for name, flag in TOY_FLAGS if getattr(args, name) is not None]
+    if given and not args.toy:
+        raise ConfigError(
+            given[0],
+            "is a flag of the toy stand-in: add --toy (bagbot demo --toy "
+            f"{given[0]} ...), or drop it to run the sim-world demo",
+        )
+    if args.toy:
         from bagbot.cli.demo_toy import run_toy
 
         toy_args = argparse.Namespace(

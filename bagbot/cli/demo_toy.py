@@ -2,8 +2,8 @@
 
 A quick check of the learners alone: ``bagbot.toy`` has hidden per-action
 success probabilities and Eq. 6-like rewards, no images, perception or motion,
-and the output says so. ``bagbot demo`` without ``--toy`` (and without the
-toy's ``--learner`` / ``--steps-per-state`` / ``--runs``) runs the sim world.
+and the output says so. ``bagbot demo`` without ``--toy`` runs the sim world;
+the toy's ``--learner`` / ``--steps-per-state`` / ``--runs`` need ``--toy``.
 """
 
 from __future__ import annotations

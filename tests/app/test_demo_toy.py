@@ -1,4 +1,4 @@
-"""The toy stand-in task and ``bagbot demo`` (placeholder main job until the sim world)."""
+"""The toy stand-in task and ``bagbot demo --toy`` (the learners alone, no sim world)."""
 
 import json
 
@@ -60,8 +60,10 @@ def test_pi_learning_beats_random_on_toy():
 
 
 def test_demo_json_lists_every_learner(capsys):
-    """`bagbot demo --json` reports each built-in, labelled as the toy stand-in."""
-    assert main(["demo", "--steps-per-state", "20", "--runs", "1", "--json"]) == 0
+    """`bagbot demo --toy --json` reports each built-in, labelled as the toy stand-in."""
+    assert (
+        main(["demo", "--toy", "--steps-per-state", "20", "--runs", "1", "--json"]) == 0
+    )
     summary = json.loads(capsys.readouterr().out)
     assert summary["toy_stand_in"] is True
     assert {row["learner"] for row in summary["learners"]} == BUILTINS
@@ -75,6 +77,7 @@ def test_demo_table_is_labelled(capsys):
     """The table says it is a toy stand-in and has one row per chosen learner."""
     argv = [
         "demo",
+        "--toy",
         "--learner",
         "pi-learning",
         "--learner",
@@ -91,7 +94,17 @@ def test_demo_table_is_labelled(capsys):
 
 def test_demo_is_reproducible(capsys):
     """The same seed prints the same numbers."""
-    argv = ["demo", "--steps-per-state", "15", "--runs", "2", "--seed", "4", "--json"]
+    argv = [
+        "demo",
+        "--toy",
+        "--steps-per-state",
+        "15",
+        "--runs",
+        "2",
+        "--seed",
+        "4",
+        "--json",
+    ]
     main(argv)
     first = capsys.readouterr().out
     main(argv)
@@ -101,9 +114,12 @@ def test_demo_is_reproducible(capsys):
 @pytest.mark.parametrize(
     ("argv", "needle"),
     [
-        (["demo", "--learner", "nope"], "unknown learner 'nope'"),
-        (["demo", "--steps-per-state", "0"], "steps-per-state=0"),
-        (["demo", "--runs", "-1"], "runs=-1"),
+        (["demo", "--toy", "--learner", "nope"], "unknown learner 'nope'"),
+        (["demo", "--toy", "--steps-per-state", "0"], "steps-per-state=0"),
+        (["demo", "--toy", "--runs", "-1"], "runs=-1"),
+        (["demo", "--learner", "pi-learning"], "--learner"),
+        (["demo", "--steps-per-state", "20"], "--steps-per-state"),
+        (["demo", "--runs", "2", "--json"], "--runs"),
     ],
 )
 def test_demo_bad_input_one_line_exit_2(capsys, argv, needle):
@@ -114,3 +130,12 @@ def test_demo_bad_input_one_line_exit_2(capsys, argv, needle):
     assert len(lines) == 1
     assert needle in lines[0]
     assert captured.out == ""
+
+
+@pytest.mark.parametrize("flag", ["--learner=ucb1", "--steps-per-state=5", "--runs=1"])
+def test_toy_flag_without_toy_names_the_flag(capsys, flag):
+    """A toy flag without --toy never runs the toy: exit 2, the flag and --toy named."""
+    assert main(["demo", flag]) == 2
+    err = capsys.readouterr().err
+    assert flag.split("=")[0] in err and "--toy" in err
+    assert "TOY STAND-IN" not in err
