@@ -33,17 +33,23 @@ from plugins.states import parse_pair
 EXIT_INFEASIBLE = 1
 
 
-def _point(text: str) -> tuple[float, float, float]:
-    """Parse ``X,Y,Z`` (metres) or raise InvalidValueError naming the text."""
+def parse_point(
+    text: str | None, name: str = "point"
+) -> tuple[float, float, float] | None:
+    """Parse ``X,Y,Z`` (metres; None passes through) or raise naming ``name`` and the text."""
+    if text is None:
+        return None
     parts = [p.strip() for p in str(text).split(",")]
     try:
         values = tuple(float(p) for p in parts)
     except ValueError:
         raise InvalidValueError(
-            "point", text, "X,Y,Z in metres, e.g. 0.55,0.0,0.02"
+            name, text, "X,Y,Z in metres, e.g. 0.55,0.0,0.02"
         ) from None
-    if len(values) != 3:
-        raise InvalidValueError("point", text, "three comma-separated numbers X,Y,Z")
+    if len(values) != 3 or not all(math.isfinite(v) for v in values):
+        raise InvalidValueError(
+            name, text, "three finite comma-separated numbers X,Y,Z"
+        )
     return values  # type: ignore[return-value]
 
 
@@ -258,8 +264,8 @@ def _plot(
 def run(args: argparse.Namespace) -> int:
     """Plan, check, dry-run execute and report; see the module docstring for exit codes."""
     first, second = parse_pair(args.primitive)
-    at = _point(args.at)
-    to = _point(args.to) if args.to is not None else None
+    at = parse_point(args.at, "--at")
+    to = parse_point(args.to, "--to")
     cell = load_cell(args.cell)
     settings = load_primitive_settings(args.settings)
     planner = Planner(

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from bagbot.cli.dry_run_cmd import parse_point
 from bagbot.real_world import console_confirm, describe_plan, load_real_config
 from motion.errors import DriverError, PlanCheckError, UnreachableTarget
 from motion.plan import Plan, Segment
@@ -31,24 +32,6 @@ from plugins.states import Primitive, parse_pair
 
 EXIT_NOTHING_MOVED = 1
 EXIT_EXECUTION_FAILED = 3
-
-
-def _point(text: str | None, name: str) -> tuple[float, float, float] | None:
-    """Parse ``X,Y,Z`` metres (None passes through)."""
-    if text is None:
-        return None
-    parts = [p.strip() for p in str(text).split(",")]
-    try:
-        values = tuple(float(p) for p in parts)
-    except ValueError:
-        raise InvalidValueError(
-            name, text, "X,Y,Z in metres, e.g. 0.55,0.0,0.02"
-        ) from None
-    if len(values) != 3 or not all(np.isfinite(values)):
-        raise InvalidValueError(
-            name, text, "three finite comma-separated numbers X,Y,Z"
-        )
-    return values  # type: ignore[return-value]
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -137,8 +120,8 @@ def _make_plan(args: argparse.Namespace, q_now: Any, cell: Any) -> Plan | None:
     planner = Planner(cell=cell, backend=args.backend, start_q=q_now)
     return planner.plan_primitive(
         first,
-        _point(args.at, "--at"),
-        to_m=_point(args.to, "--to"),
+        parse_point(args.at, "--at"),
+        to_m=parse_point(args.to, "--to"),
         height_m=args.height,
         complementary=second,
     )
@@ -152,7 +135,7 @@ def run(args: argparse.Namespace) -> int:
         parse_pair(args.primitive)  # bad names fail before any connection
         if args.at is None:
             raise InvalidValueError("--at", None, "a primary point X,Y,Z in metres")
-        _point(args.at, "--at"), _point(args.to, "--to")
+        parse_point(args.at, "--at"), parse_point(args.to, "--to")
     cfg = load_real_config(args.cell_config)
     plugins = default_plugins()
     opts: dict[str, Any] = dict(cfg.driver)

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 import osqp
@@ -35,11 +35,19 @@ class TickResult:
     x: NDArray[np.float64]
 
 
-class SolverAccess(Protocol):
-    """Update the data of a set-up problem and solve it."""
+class SolverAccess:
+    """Update the data of a set-up problem and solve it, fast or through the public API.
 
-    ok_status: tuple[int, ...]
-    fast: bool
+    Attributes:
+        fast: True when the private extension object is used.
+        ok_status: Status values whose iterate may be used (it is still row-checked).
+    """
+
+    def __init__(self, solver: osqp.OSQP, ext: Any = None) -> None:
+        self._solver = solver
+        self._ext = ext
+        self.fast = ext is not None
+        self.ok_status = _ok_status()
 
     def update(
         self,
@@ -51,11 +59,21 @@ class SolverAccess(Protocol):
         a_i: NDArray,
     ) -> None:
         """New cost vector, bounds, all P values and the A values at ``a_i``."""
-        ...
+        if self._ext is None:
+            self._solver.update(q=q, l=lower, u=upper, Px=p_x, Ax=a_x, Ax_idx=a_i)
+            return
+        self._ext.update_data_vec(q=q, l=lower, u=upper)
+        self._ext.update_data_mat(P_x=p_x, P_i=None, A_x=a_x, A_i=a_i)
 
     def solve(self) -> TickResult:
         """Solve warm-started from the previous solution."""
-        ...
+        if self._ext is None:
+            res = self._solver.solve(raise_error=False)
+            info, x = res.info, res.x
+        else:
+            self._ext.solve()
+            info, x = self._ext.info, self._ext.solution.x
+        return TickResult(int(info.status_val), str(info.status), int(info.iter), x)
 
 
 def _ok_status() -> tuple[int, ...]:
@@ -65,76 +83,16 @@ def _ok_status() -> tuple[int, ...]:
     return tuple(int(osqp.constant(name)) for name in OK_STATUS_NAMES)
 
 
-class _Extension:
-    """The fast path: the extension object under ``osqp.OSQP``."""
-
-    fast = True
-
-    def __init__(self, ext: Any) -> None:
-        self._ext = ext
-        self.ok_status = _ok_status()
-
-    def update(
-        self,
-        q: NDArray,
-        lower: NDArray,
-        upper: NDArray,
-        p_x: NDArray,
-        a_x: NDArray,
-        a_i: NDArray,
-    ) -> None:
-        """See :class:`SolverAccess`."""
-        self._ext.update_data_vec(q=q, l=lower, u=upper)
-        self._ext.update_data_mat(P_x=p_x, P_i=None, A_x=a_x, A_i=a_i)
-
-    def solve(self) -> TickResult:
-        """See :class:`SolverAccess`."""
-        self._ext.solve()
-        info = self._ext.info
-        return TickResult(
-            int(info.status_val), str(info.status), int(info.iter), self._ext.solution.x
-        )
-
-
-class _Public:
-    """The public API: ``OSQP.update()`` and ``OSQP.solve(raise_error=False)``."""
-
-    fast = False
-
-    def __init__(self, solver: osqp.OSQP) -> None:
-        self._solver = solver
-        self.ok_status = _ok_status()
-
-    def update(
-        self,
-        q: NDArray,
-        lower: NDArray,
-        upper: NDArray,
-        p_x: NDArray,
-        a_x: NDArray,
-        a_i: NDArray,
-    ) -> None:
-        """See :class:`SolverAccess`."""
-        self._solver.update(q=q, l=lower, u=upper, Px=p_x, Ax=a_x, Ax_idx=a_i)
-
-    def solve(self) -> TickResult:
-        """See :class:`SolverAccess`."""
-        res = self._solver.solve(raise_error=False)
-        return TickResult(
-            int(res.info.status_val), str(res.info.status), int(res.info.iter), res.x
-        )
-
-
 def bind(solver: osqp.OSQP) -> SolverAccess:
     """The fastest working access to the set-up ``solver``."""
     ext = getattr(solver, "_solver", None)
     missing = [m for m in EXT_METHODS if ext is None or not hasattr(ext, m)]
     if not missing:
-        return _Extension(ext)
+        return SolverAccess(solver, ext)
     log.warning(
         "osqp %s: the extension object lacks %s; using the public update()/solve() "
         "(about 20 us slower per tick)",
         getattr(osqp, "__version__", "?"),
         ", ".join(missing),
     )
-    return _Public(solver)
+    return SolverAccess(solver)
