@@ -14,7 +14,8 @@ samples, which is how a position-controlled arm interpolates) and checked:
 
 * table: every sphere's bottom (centre z - radius) stays at least
   ``table_margin_m`` above the table plane; in contact segments the fingertip
-  spheres (only they) may come down to ``contact_margin_m``;
+  spheres (only they) may come down to ``contact_margin_m``, and only GRASP,
+  SCRATCH and CLOSE segments may be contact segments;
 * joint positions inside [q_min + guard band, q_max - guard band];
 * |qd| <= v_max * speed_scale and |qdd| <= a_max * accel_scale, both as given
   in the arrays and as finite differences of q (so arrays that lie about their
@@ -42,9 +43,13 @@ from motion.errors import PlanCheckError, Violation
 from motion.model import SphereSpec, load_collision_spheres, load_joint_data, urdf_path
 from motion.plan import Plan
 from plugins.errors import ConfigError, InvalidValueError
+from plugins.states import Primitive
 
 log = logging.getLogger(__name__)
 
+#: The only primitives whose contact segments may bring the fingertips to the
+#: contact margin (DESIGN.md invariant 1).
+CONTACT_PRIMITIVES = frozenset({Primitive.GRASP, Primitive.SCRATCH, Primitive.CLOSE})
 #: Link whose spheres are given in the TCP frame (they follow the TCP offset).
 TCP_LINK = "tcp"
 #: Link the TCP is offset from, along its z axis.
@@ -540,6 +545,18 @@ class PlanChecker:
         prev_end = None if start_q is None else np.asarray(start_q, dtype=float)
         for k, seg in enumerate(plan.segments):
             tr = seg.trajectory
+            if seg.contact and Primitive.parse(seg.primitive) not in CONTACT_PRIMITIVES:
+                # the fingertips' contact margin is for these primitives only
+                out.append(
+                    Violation(
+                        "contact_exception",
+                        k,
+                        offset,
+                        1.0,
+                        0.0,
+                        f"{Primitive.parse(seg.primitive).value}.{seg.name}",
+                    )
+                )
             if prev_end is not None:
                 jump = float(np.max(np.abs(tr.q[0] - prev_end)))
                 if jump > self.tol.continuity_rad:

@@ -20,6 +20,7 @@ from motion.plan import Plan, Segment
 from motion.planner import Planner
 from motion.trajectory import Trajectory
 from plugins.errors import ConfigError
+from plugins.states import Primitive
 
 
 @pytest.fixture(scope="module")
@@ -84,6 +85,21 @@ def test_contact_exception_is_needed_for_the_descent(
     )
     with pytest.raises(PlanCheckError, match="fingertip_clearance"):
         assert_plan_safe(bad, None, checker.cell)
+
+
+def test_contact_exception_only_for_grasp_scratch_close(
+    grasp_plan: Plan, checker: PlanChecker
+) -> None:
+    """The same contact descent labelled as another primitive (DRAG) is refused."""
+    k = next(i for i, s in enumerate(grasp_plan.segments) if s.name == "descend")
+    assert not _kinds(checker.check_plan(grasp_plan))
+    for other in (Primitive.DRAG, Primitive.LIFT, Primitive.CARRY, Primitive.PLACE):
+        bad = _replace_segment(grasp_plan, k, primitive=other)
+        found = [v for v in checker.check_plan(bad) if v.kind == "contact_exception"]
+        assert len(found) == 1 and found[0].segment == k, found
+    for same in (Primitive.SCRATCH, Primitive.CLOSE):
+        fine = _replace_segment(grasp_plan, k, primitive=same)
+        assert "contact_exception" not in _kinds(checker.check_plan(fine))
 
 
 def _shifted(tr: Trajectory, dq: np.ndarray) -> Trajectory:
