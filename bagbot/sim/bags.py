@@ -26,8 +26,12 @@ the table does not change what is good, only where it is:
 
 Bag 1's numbers were calibrated once (``bagbot/sim/calibrate.py``) against
 Ours(100) on Bag 1; Bag 2 and Bag 3 differ from Bag 1 only by their physical
-size (Table 5) and material (polyester: slipperier, a narrower one-layer
-window); they were not tuned to any result.
+size (Table 5: opening length and bag width) and material (Bag 2 is polyester:
+slipperier, a narrower one-layer window, thinner cloth; Bag 3 is cotton like
+Bag 1); they were not tuned to any result. The outline's length across the
+width follows from the profile's A_bmax through the camera (see
+``SimBag.flat_length_m``), so the rendered areas match the perception
+profile's thresholds by construction.
 """
 
 from __future__ import annotations
@@ -96,20 +100,24 @@ class BagDynamics:
         }
 
 
+# Sizes after the paper's Table 5: "opening length" and "bag width".
 BAG1 = BagDynamics(name="bag1", width_m=0.35, opening_length_m=0.30)
-# Bag 2: polyester, smaller; the material is slipperier, so one layer is
-# harder to hold (narrower fingertip window) and the cube slides more.
+# Bag 2: polyester, 25 cm wide with a 25 cm opening; the material is
+# slipperier, so one layer is harder to hold (narrower fingertip window), the
+# cube slides more, and the cloth is thinner.
 BAG2 = dataclasses.replace(
     BAG1,
     name="bag2",
     width_m=0.25,
-    opening_length_m=0.23,
+    opening_length_m=0.25,
     thickness_m=0.010,
     tip_sigma_m=0.002,
     place_sigma_m=0.016,
 )
-# Bag 3: cotton like Bag 1, a different size (narrower, longer opening).
-BAG3 = dataclasses.replace(BAG1, name="bag3", width_m=0.33, opening_length_m=0.30)
+# Bag 3: cotton like Bag 1 (same material parameters), 26 cm wide with a 33 cm
+# opening. The sim draws the mouth along the width edge, at most the width
+# less 2 cm of seams (SimBag.mouth_halfwidth_m), so Bag 3's mouth spans 24 cm.
+BAG3 = dataclasses.replace(BAG1, name="bag3", width_m=0.26, opening_length_m=0.33)
 
 BAG_DYNAMICS: dict[str, BagDynamics] = {b.name: b for b in (BAG1, BAG2, BAG3)}
 
