@@ -1,0 +1,211 @@
+"""The plan check's own kinematic model, built from the URDF alone.
+
+``CheckModel`` loads the URDF with Pinocchio (``pin.buildModelFromUrdf`` /
+``pin.buildGeomFromUrdf``), cross-checks the URDF's sphere list against the
+explicit sphere data (names, radii, offsets), and computes the forward
+kinematics of every collision sphere and the TCP for many samples at once (a
+batched product of the URDF's joint placements and z-rotations), with
+Pinocchio's own FK kept for cross-checks. It shares no code with the
+controller's model (``motion.model.RobotModel``).
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from motion.cell import Cell, load_cell
+from motion.model import SphereSpec, load_collision_spheres, load_joint_data, urdf_path
+from plugins.errors import ConfigError
+
+log = logging.getLogger(__name__)
+
+#: Link whose spheres are given in the TCP frame (they follow the TCP offset).
+TCP_LINK = "tcp"
+#: Link the TCP is offset from, along its z axis.
+FLANGE_LINK = "gripper"
+
+
+@dataclass(frozen=True)
+class CheckTolerances:
+    """Tolerances of the check; documented in docs/primitives-and-safety.md.
+
+    Attributes:
+        resample_dt_s: Resampling step for the geometric checks (1 ms).
+        velocity_rel: Relative slack on the velocity limits (sampling).
+        acceleration_rel: Relative slack on the acceleration limits (the
+            time-parametrization enforces limits at grid points only).
+        position_rad: Absolute slack on the guarded joint limits.
+        clearance_m: Absolute slack on table clearances (float rounding).
+        workspace_m: Absolute slack on the workspace box.
+        continuity_rad: Largest jump allowed between consecutive segments.
+        rest_rad_s: Largest |qd| allowed at the start and end of a segment.
+        fk_crosscheck_m: Largest difference between the batched FK and Pinocchio's.
+    """
+
+    resample_dt_s: float = 0.001
+    velocity_rel: float = 0.01
+    acceleration_rel: float = 0.05
+    position_rad: float = 1e-9
+    clearance_m: float = 1e-9
+    workspace_m: float = 1e-6
+    continuity_rad: float = 1e-6
+    rest_rad_s: float = 1e-3
+    fk_crosscheck_m: float = 1e-9
+
+
+class CheckModel:
+    """The check's own kinematic model, built from a URDF and a cell."""
+
+    def __init__(
+        self,
+        urdf: str | Path | None = None,
+        cell: Cell | None = None,
+        spheres: Sequence[SphereSpec] | None = None,
+        a_max: NDArray | None = None,
+        tolerances: CheckTolerances | None = None,
+    ) -> None:
+        self.urdf = Path(urdf) if urdf is not None else urdf_path()
+        self.cell = cell if cell is not None else load_cell()
+        self.tol = tolerances or CheckTolerances()
+        try:
+            self.model = pin.buildModelFromUrdf(str(self.urdf))
+            geom = pin.buildGeomFromUrdf(self.model, str(self.urdf), pin.COLLISION)
+        except (RuntimeError, ValueError, OSError) as exc:
+            raise ConfigError(
+                str(self.urdf), f"pinocchio cannot load it: {exc}"
+            ) from None
+        self.data = self.model.createData()
+        m = self.model
+        self.n = m.nq
+        for j in m.joints[1:]:
+            if j.shortname() != "JointModelRZ":
+                raise ConfigError(
+                    str(self.urdf), f"joint {j.shortname()}: only revolute-z joints"
+                )
+        self.joint_names = tuple(m.names[i] for i in range(1, m.njoints))
+        self.q_min = np.array(m.lowerPositionLimit, dtype=float)
+        self.q_max = np.array(m.upperPositionLimit, dtype=float)
+        self.v_max = np.array(m.velocityLimit, dtype=float)
+        self.a_max = (
+            np.asarray(a_max, dtype=float)
+            if a_max is not None
+            else load_joint_data()[0]
+        )
+        self._placements = [
+            m.jointPlacements[j].homogeneous for j in range(1, m.njoints)
+        ]
+
+        # TCP: the cell's offset along the flange z axis, in its parent joint's frame.
+        flange = m.frames[m.getFrameId(FLANGE_LINK)]
+        tcp_in_joint = flange.placement * pin.SE3(
+            np.eye(3), np.array([0.0, 0.0, self.cell.tcp_offset_m])
+        )
+        self._tcp_joint = int(flange.parentJoint)
+        self._tcp_local = tcp_in_joint.homogeneous
+
+        # Spheres from pinocchio's geometry model, named and flagged from the
+        # explicit data; both must agree link by link.
+        explicit = (
+            tuple(spheres) if spheres is not None else load_collision_spheres(self.urdf)
+        )
+        objects = list(geom.geometryObjects)
+        if len(objects) != len(explicit):
+            raise ConfigError(
+                str(self.urdf),
+                f"{len(objects)} collision spheres in the URDF, {len(explicit)} in the sphere data",
+            )
+        joints, local, radii = [], [], []
+        for spec, obj in zip(explicit, objects, strict=True):
+            link = m.frames[obj.parentFrame].name
+            radius = float(getattr(obj.geometry, "radius", np.nan))
+            if link != spec.link or abs(radius - spec.radius_m) > 1e-12:
+                raise ConfigError(
+                    str(self.urdf),
+                    f"sphere {spec.name}: data says {spec.link} r={spec.radius_m}, "
+                    f"URDF says {link} r={radius}",
+                )
+            frame = m.frames[obj.parentFrame]
+            in_link = frame.placement.actInv(obj.placement).translation
+            if np.max(np.abs(in_link - np.asarray(spec.offset_m))) > 1e-9:
+                raise ConfigError(
+                    str(self.urdf), f"sphere {spec.name}: offset differs from the URDF"
+                )
+            base = tcp_in_joint if link == TCP_LINK else frame.placement
+            joints.append(int(obj.parentJoint))
+            local.append(np.append(base.act(in_link), 1.0))
+            radii.append(radius)
+        self.sphere_names = tuple(s.name for s in explicit)
+        self.sphere_is_finger = np.array([s.is_finger for s in explicit], dtype=bool)
+        self.sphere_radii = np.array(radii)
+        self._sphere_joint = np.array(joints)
+        self._sphere_local = np.array(local)  # (S, 4) homogeneous, parent joint frame
+
+    # -- kinematics ------------------------------------------------------------
+    def joint_transforms(self, q: NDArray) -> list[NDArray]:
+        """World poses of the base and the joint frames for ``q`` (N, 7).
+
+        Returns a list of J+1 arrays of shape (4, 3, N): column c of [R | p]
+        (c = 0..2 the rotation's columns, 3 the position) for all N samples,
+        laid out so that every operation runs over N contiguous numbers.
+        """
+        q = np.atleast_2d(np.asarray(q, dtype=float))
+        n = q.shape[0]
+        qt = np.ascontiguousarray(q.T)
+        cos, sin = np.cos(qt), np.sin(qt)
+        frame = np.zeros((4, 3, n))
+        frame[0, 0] = frame[1, 1] = frame[2, 2] = 1.0
+        out = [frame]
+        for j in range(self.n):
+            place = self._placements[j]
+            moved = np.empty((4, 3, n))
+            for col in range(4):  # [R|p] @ placement, column by column
+                acc = frame[3].copy() if col == 3 else np.zeros((3, n))
+                for k in range(3):
+                    if place[k, col] != 0.0:
+                        acc += place[k, col] * frame[k]
+                moved[col] = acc
+            nxt = np.empty_like(moved)  # then the rotation about the joint's z
+            nxt[0] = cos[j] * moved[0] + sin[j] * moved[1]
+            nxt[1] = cos[j] * moved[1] - sin[j] * moved[0]
+            nxt[2:] = moved[2:]
+            out.append(nxt)
+            frame = nxt
+        return out
+
+    def points(self, q: NDArray) -> tuple[NDArray, NDArray]:
+        """Sphere centres (N, S, 3) and TCP positions (N, 3) for ``q`` (N, 7), metres."""
+        tf = self.joint_transforms(q)
+
+        def apply(joint: int, local: NDArray) -> NDArray:
+            f = tf[joint]
+            return (f[0] * local[0] + f[1] * local[1] + f[2] * local[2] + f[3]).T
+
+        centres = np.stack(
+            [
+                apply(j, p)
+                for j, p in zip(self._sphere_joint, self._sphere_local, strict=True)
+            ],
+            axis=1,
+        )
+        return centres, apply(self._tcp_joint, self._tcp_local[:, 3])
+
+    def pinocchio_points(self, q: NDArray) -> tuple[NDArray, NDArray]:
+        """Sphere centres (S, 3) and TCP (3,) for one q, through pinocchio's FK."""
+        pin.forwardKinematics(self.model, self.data, np.asarray(q, dtype=float))
+        tf = [self.data.oMi[j].homogeneous for j in range(self.model.njoints)]
+        centres = np.array(
+            [
+                tf[j][:3, :] @ p
+                for j, p in zip(self._sphere_joint, self._sphere_local, strict=True)
+            ]
+        )
+        return centres, tf[self._tcp_joint][:3, :] @ self._tcp_local[:, 3]
+
+    # -- checks ------------------------------------------------------------------

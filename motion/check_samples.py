@@ -1,0 +1,309 @@
+"""The per-sample checks: DESIGN.md invariants 1-2 on one sampled trajectory.
+
+See ``motion.check`` for what is checked; ``SampleChecker.check_arrays`` does
+it for arrays t, q, qd, qdd (with per-sample contact flags), resampled at
+1 ms for the geometric checks.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from motion.check_model import CheckModel
+from motion.errors import Violation
+from plugins.errors import InvalidValueError
+
+log = logging.getLogger(__name__)
+
+
+class SampleChecker(CheckModel):
+    """Checks sampled trajectories against the cell's invariants."""
+
+    def check_arrays(
+        self,
+        t: NDArray,
+        q: NDArray,
+        qd: NDArray,
+        qdd: NDArray,
+        contact: NDArray | bool = False,
+        segment: NDArray | int = 0,
+        speed_scale: float | None = None,
+        accel_scale: float | None = None,
+        time_offset_s: float = 0.0,
+        crosscheck: Sequence[int] | None = None,
+    ) -> list[Violation]:
+        """Check one sampled trajectory; returns the violations (worst per kind and body).
+
+        Args:
+            t: (N,) sample times, s, strictly increasing.
+            q: (N, 7) joint positions, rad.
+            qd: (N, 7) joint velocities, rad/s.
+            qdd: (N, 7) joint accelerations, rad/s^2.
+            contact: bool or (N,) per-sample contact flags; an interval between
+                two samples counts as contact only if both ends do.
+            segment: int or (N,) segment index of each sample (for reports).
+            speed_scale: Scaling of the velocity limits (default: the cell's).
+            accel_scale: Scaling of the acceleration limits (default: the cell's).
+            time_offset_s: Added to reported times.
+            crosscheck: Sample indices where the batched FK is compared with
+                pinocchio's (default: the first and the last).
+        """
+        t = np.asarray(t, dtype=float)
+        arrays = [np.asarray(a, dtype=float) for a in (q, qd, qdd)]
+        n = t.size
+        for name, a in zip(("q", "qd", "qdd"), arrays, strict=True):
+            if a.shape != (n, self.n):
+                raise InvalidValueError(name, a.shape, f"shape ({n}, {self.n})")
+        q, qd, qdd = arrays
+        if n < 1 or (n > 1 and np.any(np.diff(t) <= 0)):
+            raise InvalidValueError(
+                "t", "not strictly increasing", "increasing sample times"
+            )
+        scale_v = self.cell.speed_scale if speed_scale is None else float(speed_scale)
+        scale_a = self.cell.accel_scale if accel_scale is None else float(accel_scale)
+        for name, s in (("speed_scale", scale_v), ("accel_scale", scale_a)):
+            if not (np.isfinite(s) and 0.0 < s <= 1.0):
+                raise InvalidValueError(name, s, "a fraction in (0, 1]")
+        contact_k = np.broadcast_to(np.asarray(contact, dtype=bool), (n,))
+        seg_k = np.broadcast_to(np.asarray(segment, dtype=int), (n,))
+        out: list[Violation] = []
+        if not (
+            np.all(np.isfinite(q))
+            and np.all(np.isfinite(qd))
+            and np.all(np.isfinite(qdd))
+        ):
+            k = int(np.argmax(~np.all(np.isfinite(np.hstack([q, qd, qdd])), axis=1)))
+            return [
+                Violation(
+                    "non_finite",
+                    int(seg_k[k]),
+                    t[k] + time_offset_s,
+                    np.nan,
+                    0.0,
+                    "arrays",
+                )
+            ]
+
+        # Joint positions inside the guarded limits (linear interpolation keeps
+        # the extremes at the samples).
+        lo = self.q_min + self.cell.guard_band_rad
+        hi = self.q_max - self.cell.guard_band_rad
+        for j, name in enumerate(self.joint_names):
+            self._worst(
+                out,
+                "joint_position_low",
+                name,
+                lo[j] - q[:, j],
+                self.tol.position_rad,
+                q[:, j],
+                lo[j],
+                t,
+                seg_k,
+                time_offset_s,
+            )
+            self._worst(
+                out,
+                "joint_position_high",
+                name,
+                q[:, j] - hi[j],
+                self.tol.position_rad,
+                q[:, j],
+                hi[j],
+                t,
+                seg_k,
+                time_offset_s,
+            )
+        # Velocities and accelerations, as given and as finite differences.
+        v_lim = self.v_max * scale_v
+        a_lim = self.a_max * scale_a
+        for j, name in enumerate(self.joint_names):
+            vl, al = (
+                v_lim[j] * (1 + self.tol.velocity_rel),
+                a_lim[j] * (1 + self.tol.acceleration_rel),
+            )
+            self._worst(
+                out,
+                "joint_velocity",
+                name,
+                np.abs(qd[:, j]) - vl,
+                0.0,
+                np.abs(qd[:, j]),
+                v_lim[j],
+                t,
+                seg_k,
+                time_offset_s,
+            )
+            self._worst(
+                out,
+                "joint_acceleration",
+                name,
+                np.abs(qdd[:, j]) - al,
+                0.0,
+                np.abs(qdd[:, j]),
+                a_lim[j],
+                t,
+                seg_k,
+                time_offset_s,
+            )
+        if n >= 2:
+            dt = np.diff(t)
+            vel = np.diff(q, axis=0) / dt[:, None]
+            for j, name in enumerate(self.joint_names):
+                vl = v_lim[j] * (1 + self.tol.velocity_rel)
+                self._worst(
+                    out,
+                    "fd_velocity",
+                    name,
+                    np.abs(vel[:, j]) - vl,
+                    0.0,
+                    np.abs(vel[:, j]),
+                    v_lim[j],
+                    t[1:],
+                    seg_k[1:],
+                    time_offset_s,
+                )
+        if n >= 3:
+            acc = 2.0 * np.diff(vel, axis=0) / (dt[1:] + dt[:-1])[:, None]
+            for j, name in enumerate(self.joint_names):
+                al = a_lim[j] * (1 + self.tol.acceleration_rel)
+                self._worst(
+                    out,
+                    "fd_acceleration",
+                    name,
+                    np.abs(acc[:, j]) - al,
+                    0.0,
+                    np.abs(acc[:, j]),
+                    a_lim[j],
+                    t[1:-1],
+                    seg_k[1:-1],
+                    time_offset_s,
+                )
+
+        # Geometry at 1 ms: resample linearly between the samples.
+        tf, qf, cf, sf = self._resample(t, q, contact_k, seg_k)
+        centres, tcp = self.points(qf)
+        table = self.cell.table_z_m
+        bottom = centres[:, :, 2] - self.sphere_radii[None, :] - table  # (M, S)
+        margin = np.where(
+            cf[:, None] & self.sphere_is_finger[None, :],
+            self.cell.contact_margin_m,
+            self.cell.table_margin_m,
+        )
+        for s, name in enumerate(self.sphere_names):
+            kind = (
+                "fingertip_clearance" if self.sphere_is_finger[s] else "table_clearance"
+            )
+            self._worst(
+                out,
+                kind,
+                name,
+                margin[:, s] - bottom[:, s],
+                self.tol.clearance_m,
+                bottom[:, s],
+                margin[:, s],
+                tf,
+                sf,
+                time_offset_s,
+            )
+        box_lo = np.asarray(self.cell.workspace_min_m)
+        box_hi = np.asarray(self.cell.workspace_max_m)
+        for a, axis in enumerate("xyz"):
+            self._worst(
+                out,
+                "workspace_low",
+                f"tcp {axis}",
+                box_lo[a] - tcp[:, a],
+                self.tol.workspace_m,
+                tcp[:, a],
+                box_lo[a],
+                tf,
+                sf,
+                time_offset_s,
+            )
+            self._worst(
+                out,
+                "workspace_high",
+                f"tcp {axis}",
+                tcp[:, a] - box_hi[a],
+                self.tol.workspace_m,
+                tcp[:, a],
+                box_hi[a],
+                tf,
+                sf,
+                time_offset_s,
+            )
+
+        # The batched FK must agree with pinocchio's.
+        idx = sorted({0, n - 1} if crosscheck is None else {int(i) for i in crosscheck})
+        batched_c, batched_t = self.points(q[idx])
+        for row, k in enumerate(idx):
+            pc, pt = self.pinocchio_points(q[k])
+            err = max(
+                np.max(np.abs(pc - batched_c[row])), np.max(np.abs(pt - batched_t[row]))
+            )
+            if err > self.tol.fk_crosscheck_m:
+                out.append(
+                    Violation(
+                        "fk_mismatch",
+                        int(seg_k[k]),
+                        t[k] + time_offset_s,
+                        err,
+                        self.tol.fk_crosscheck_m,
+                        "batched FK",
+                    )
+                )
+        return out
+
+    def _resample(
+        self, t: NDArray, q: NDArray, contact: NDArray, seg: NDArray
+    ) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+        """Times (M,), q (M, 7), contact (M,), segment (M,) at <= 1 ms spacing."""
+        if t.size == 1:
+            return t, q, contact, seg
+        dt = self.tol.resample_dt_s
+        steps = np.maximum(np.ceil(np.diff(t) / dt).astype(int), 1)
+        # interval k contributes samples at fractions 0, 1/steps, ... (1 excluded)
+        idx = np.repeat(np.arange(t.size - 1), steps)
+        start = np.cumsum(steps) - steps
+        frac = (np.arange(idx.size) - np.repeat(start, steps)) / np.repeat(steps, steps)
+        tf = np.append(t[idx] + frac * (t[idx + 1] - t[idx]), t[-1])
+        qf = np.vstack([q[idx] + frac[:, None] * (q[idx + 1] - q[idx]), q[-1:]])
+        cf = np.append(contact[idx] & contact[idx + 1], contact[-1])
+        sf = np.append(seg[idx + 1], seg[-1])
+        return tf, qf, cf, sf
+
+    @staticmethod
+    def _worst(
+        out: list[Violation],
+        kind: str,
+        where: str,
+        excess: NDArray,
+        tol: float,
+        value: NDArray,
+        limit: NDArray | float,
+        t: NDArray,
+        seg: NDArray,
+        offset: float,
+    ) -> None:
+        """Append one Violation per segment where ``excess`` > ``tol`` (at its worst)."""
+        bad = excess > tol
+        if not np.any(bad):
+            return
+        limit_arr = np.broadcast_to(np.asarray(limit, dtype=float), excess.shape)
+        for s in np.unique(seg[bad]):
+            sel = np.flatnonzero(bad & (seg == s))
+            k = sel[np.argmax(excess[sel])]
+            out.append(
+                Violation(
+                    kind,
+                    int(s),
+                    float(t[k] + offset),
+                    float(value[k]),
+                    float(limit_arr[k]),
+                    where,
+                )
+            )
