@@ -14,9 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import logging
-import math
 from collections.abc import Sequence
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -28,13 +26,13 @@ from motion.controller import ControllerSettings, make_controller
 from motion.errors import PlanCheckError, UnreachableTarget
 from motion.model import RobotModel
 from motion.plan import GripperEvent, Plan, Segment
+from motion.planner_input import PlannerInput, check_scale
 from motion.primitive_settings import PrimitiveSettings
 from motion.primitives import (
     COMPLEMENTARY_PRIMITIVES,
     PrimitiveMoves,
     TableFrame,
     Vec3,
-    check_point,
     complementary_moves,
     primary_moves,
 )
@@ -90,16 +88,7 @@ def table_frame(
     )
 
 
-def _scale(name: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise InvalidValueError(name, value, "a number in (0, 1]")
-    v = float(value)
-    if not math.isfinite(v) or not 0.0 < v <= 1.0:
-        raise InvalidValueError(name, value, "a speed scaling in (0, 1] (> 0)")
-    return v
-
-
-class Planner:
+class Planner(PlannerInput):
     """Plans primitive pairs on the iiwa model in a cell; every plan is checked.
 
     Args:
@@ -130,7 +119,7 @@ class Planner:
         self.cell = cell
         self.model = model if model is not None else RobotModel.load(cell)
         self.settings = settings if settings is not None else PrimitiveSettings()
-        self.speed_scale = _scale(
+        self.speed_scale = check_scale(
             "speed_scale", cell.speed_scale if speed_scale is None else speed_scale
         )
         self.backend = backend
@@ -157,77 +146,6 @@ class Planner:
         self.checker: PlanChecker = checker_for(None, cell)
 
     # -- input -----------------------------------------------------------------
-    def _check_q(self, name: str, q: Sequence[float]) -> NDArray[np.float64]:
-        qa = np.asarray(q, dtype=float)
-        if qa.shape != (self.model.n_joints,) or not np.all(np.isfinite(qa)):
-            raise InvalidValueError(name, q, "7 finite joint positions in radians")
-        lo = self.model.q_min + self.cell.guard_band_rad
-        hi = self.model.q_max - self.cell.guard_band_rad
-        if np.any(qa < lo) or np.any(qa > hi):
-            j = int(np.argmax((qa < lo) | (qa > hi)))
-            raise InvalidValueError(
-                f"{name}[{j}]",
-                float(qa[j]),
-                f"inside the joint limits minus the guard band [{lo[j]:.4f}, {hi[j]:.4f}] rad",
-            )
-        return qa
-
-    def _check_start(self, q: Sequence[float]) -> NDArray[np.float64]:
-        """A start configuration: inside the guarded limits, TCP in the box, spheres clear."""
-        qa = self._check_q("start_q", q)
-        centres, tcp = self.checker.points(qa[None, :])
-        if not self.cell.in_workspace(tcp[0]):
-            raise InvalidValueError(
-                "start_q",
-                [round(float(v), 4) for v in qa],
-                f"a configuration with the TCP inside the workspace box (TCP at "
-                f"{[round(float(v), 4) for v in tcp[0]]} m)",
-            )
-        bottom = centres[0, :, 2] - self.checker.sphere_radii - self.cell.table_z_m
-        k = int(np.argmin(bottom - self.cell.table_margin_m))
-        if bottom[k] < self.cell.table_margin_m:
-            raise InvalidValueError(
-                "start_q",
-                [round(float(v), 4) for v in qa],
-                f"a configuration clear of the table ({self.checker.sphere_names[k]} is "
-                f"{bottom[k]:.4f} m above it, margin {self.cell.table_margin_m} m)",
-            )
-        return qa
-
-    def _check_target(self, name: str, point: Sequence[float] | None) -> Vec3:
-        """A bag/object point: finite, above the table, inside the workspace box."""
-        xyz = check_point(name, point)
-        if xyz[2] < self.cell.table_z_m:
-            raise InvalidValueError(
-                f"{name} z",
-                xyz[2],
-                f"a height >= the table plane z={self.cell.table_z_m} m",
-            )
-        if not self.cell.in_workspace(xyz):
-            raise InvalidValueError(
-                name,
-                xyz,
-                f"a point inside the workspace box {list(self.cell.workspace_min_m)}"
-                f" .. {list(self.cell.workspace_max_m)} m",
-            )
-        return xyz
-
-    def _check_lift_z(self, name: str, z: float) -> float:
-        if not math.isfinite(z):
-            raise InvalidValueError(name, z, "a finite height")
-        if z < self.cell.table_z_m:
-            raise InvalidValueError(
-                name, z, f"a height >= the table plane z={self.cell.table_z_m} m"
-            )
-        if z > self.cell.workspace_max_m[2]:
-            raise InvalidValueError(
-                name,
-                z,
-                f"a height <= the workspace top z={self.cell.workspace_max_m[2]} m",
-            )
-        return z
-
-    # -- public API -----------------------------------------------------------
     def plan(
         self,
         action: Action,
@@ -334,32 +252,6 @@ class Planner:
                 targets["to"] = sequences[-1].point_m
         return self._build(first, second, sequences, q0, targets)
 
-    def _complementary_point(
-        self, primitive: Primitive, to_m: Sequence[float] | None, height_m: float | None
-    ) -> Vec3:
-        if primitive is Primitive.LIFT:
-            if height_m is not None:
-                if isinstance(height_m, bool) or not isinstance(height_m, int | float):
-                    raise InvalidValueError("height_m", height_m, "a height in metres")
-                z = self._check_lift_z(
-                    "height_m", self.cell.table_z_m + float(height_m)
-                )
-                return (math.nan, math.nan, z)
-            if to_m is None:
-                raise InvalidValueError(
-                    "height_m", None, "a LIFT height (--height) or a lift point (--to)"
-                )
-            xyz = check_point("to_m", to_m)
-            return (xyz[0], xyz[1], self._check_lift_z("to_m z", xyz[2]))
-        if to_m is None:
-            raise InvalidValueError(
-                "to_m",
-                None,
-                f"a {primitive.value.upper()} point (x, y, z) in metres (--to)",
-            )
-        return self._check_target("to_m", to_m)
-
-    # -- building ---------------------------------------------------------------
     def _build(
         self,
         first: Primitive,

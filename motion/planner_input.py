@@ -1,0 +1,138 @@
+"""Input checks of the planner: start configurations, target points, heights, scalings.
+
+Every bad value raises InvalidValueError naming the value and what was
+expected (NaN or infinite, below the table, outside the workspace box,
+inside the joint guard band, a start whose arm is in the table).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from motion.cell import Cell
+from motion.check import PlanChecker
+from motion.model import RobotModel
+from motion.primitives import Vec3, check_point
+from plugins.errors import InvalidValueError
+from plugins.states import Primitive
+
+
+def check_scale(name: str, value: Any) -> float:
+    """``value`` as a speed scaling in (0, 1], or InvalidValueError naming ``name``."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise InvalidValueError(name, value, "a number in (0, 1]")
+    v = float(value)
+    if not math.isfinite(v) or not 0.0 < v <= 1.0:
+        raise InvalidValueError(name, value, "a speed scaling in (0, 1] (> 0)")
+    return v
+
+
+class PlannerInput:
+    """The planner's input checks (a mixin: needs ``cell``, ``model``, ``checker``)."""
+
+    cell: Cell
+    model: RobotModel
+    checker: PlanChecker
+
+    def _check_q(self, name: str, q: Sequence[float]) -> NDArray[np.float64]:
+        qa = np.asarray(q, dtype=float)
+        if qa.shape != (self.model.n_joints,) or not np.all(np.isfinite(qa)):
+            raise InvalidValueError(name, q, "7 finite joint positions in radians")
+        lo = self.model.q_min + self.cell.guard_band_rad
+        hi = self.model.q_max - self.cell.guard_band_rad
+        if np.any(qa < lo) or np.any(qa > hi):
+            j = int(np.argmax((qa < lo) | (qa > hi)))
+            raise InvalidValueError(
+                f"{name}[{j}]",
+                float(qa[j]),
+                f"inside the joint limits minus the guard band [{lo[j]:.4f}, {hi[j]:.4f}] rad",
+            )
+        return qa
+
+    def _check_start(self, q: Sequence[float]) -> NDArray[np.float64]:
+        """A start configuration: inside the guarded limits, TCP in the box, spheres clear."""
+        qa = self._check_q("start_q", q)
+        centres, tcp = self.checker.points(qa[None, :])
+        if not self.cell.in_workspace(tcp[0]):
+            raise InvalidValueError(
+                "start_q",
+                [round(float(v), 4) for v in qa],
+                f"a configuration with the TCP inside the workspace box (TCP at "
+                f"{[round(float(v), 4) for v in tcp[0]]} m)",
+            )
+        bottom = centres[0, :, 2] - self.checker.sphere_radii - self.cell.table_z_m
+        k = int(np.argmin(bottom - self.cell.table_margin_m))
+        if bottom[k] < self.cell.table_margin_m:
+            raise InvalidValueError(
+                "start_q",
+                [round(float(v), 4) for v in qa],
+                f"a configuration clear of the table ({self.checker.sphere_names[k]} is "
+                f"{bottom[k]:.4f} m above it, margin {self.cell.table_margin_m} m)",
+            )
+        return qa
+
+    def _check_target(self, name: str, point: Sequence[float] | None) -> Vec3:
+        """A bag/object point: finite, above the table, inside the workspace box."""
+        xyz = check_point(name, point)
+        if xyz[2] < self.cell.table_z_m:
+            raise InvalidValueError(
+                f"{name} z",
+                xyz[2],
+                f"a height >= the table plane z={self.cell.table_z_m} m",
+            )
+        if not self.cell.in_workspace(xyz):
+            raise InvalidValueError(
+                name,
+                xyz,
+                f"a point inside the workspace box {list(self.cell.workspace_min_m)}"
+                f" .. {list(self.cell.workspace_max_m)} m",
+            )
+        return xyz
+
+    def _check_lift_z(self, name: str, z: float) -> float:
+        if not math.isfinite(z):
+            raise InvalidValueError(name, z, "a finite height")
+        if z < self.cell.table_z_m:
+            raise InvalidValueError(
+                name, z, f"a height >= the table plane z={self.cell.table_z_m} m"
+            )
+        if z > self.cell.workspace_max_m[2]:
+            raise InvalidValueError(
+                name,
+                z,
+                f"a height <= the workspace top z={self.cell.workspace_max_m[2]} m",
+            )
+        return z
+
+    # -- public API -----------------------------------------------------------
+    def _complementary_point(
+        self, primitive: Primitive, to_m: Sequence[float] | None, height_m: float | None
+    ) -> Vec3:
+        if primitive is Primitive.LIFT:
+            if height_m is not None:
+                if isinstance(height_m, bool) or not isinstance(height_m, int | float):
+                    raise InvalidValueError("height_m", height_m, "a height in metres")
+                z = self._check_lift_z(
+                    "height_m", self.cell.table_z_m + float(height_m)
+                )
+                return (math.nan, math.nan, z)
+            if to_m is None:
+                raise InvalidValueError(
+                    "height_m", None, "a LIFT height (--height) or a lift point (--to)"
+                )
+            xyz = check_point("to_m", to_m)
+            return (xyz[0], xyz[1], self._check_lift_z("to_m z", xyz[2]))
+        if to_m is None:
+            raise InvalidValueError(
+                "to_m",
+                None,
+                f"a {primitive.value.upper()} point (x, y, z) in metres (--to)",
+            )
+        return self._check_target("to_m", to_m)
+
+    # -- building ---------------------------------------------------------------
