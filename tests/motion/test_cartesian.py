@@ -5,7 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from motion.cartesian import JointPath, servo_line, servo_settings, servo_waypoints
+from motion.cartesian import (
+    JointPath,
+    PathSettings,
+    servo_line,
+    servo_settings,
+    servo_waypoints,
+)
 from motion.controller import make_controller
 from motion.errors import UnreachableTarget
 from motion.model import RobotModel
@@ -139,3 +145,25 @@ def test_pose_goal_and_explicit_start(robot: RobotModel, ctrl) -> None:
     assert end[:3, 3] == pytest.approx(goal[:3, 3], abs=1e-3)
     assert end[:3, :3] == pytest.approx(goal[:3, :3], abs=1e-2)
     assert path.final_angle_error_rad < 0.01
+
+
+def test_stretched_arm_reports_a_singularity() -> None:
+    """The arm stretched straight up (q = 0) asked to move sideways past its reach: 'singularity'."""
+    from motion.cell import load_cell
+    from motion.controller import ControllerSettings, make_controller
+
+    # a box that includes the stretched-up pose, so the workspace check does not answer first
+    cell = load_cell().with_overrides(
+        workspace_min_m=(-0.2, -0.45, 0.0), workspace_max_m=(0.85, 0.45, 1.5)
+    )
+    model = RobotModel.load(cell)
+    ctrl = make_controller(
+        "osqp", model, settings=ControllerSettings(orientation="free")
+    )
+    q0 = np.zeros(7)
+    sigma = np.linalg.svd(model.tcp_jacobian(q0)[:3], compute_uv=False)
+    assert sigma[-1] < 1e-9  # q = 0 is a position singularity
+    goal = model.tcp_position(q0) + np.array([0.0, 0.05, 0.0])
+    with pytest.raises(UnreachableTarget) as info:
+        servo_line(ctrl, q0, None, goal, False, PathSettings())
+    assert info.value.reason.startswith("singularity"), info.value.reason
