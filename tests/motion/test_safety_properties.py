@@ -5,12 +5,14 @@ unsafe requests raise instead of producing a violating plan.
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from motion.check import PlanChecker
+from motion.check import PlanChecker, plan_arrays
 from motion.errors import MotionError
+from motion.model import urdf_path
 from motion.planner import Planner
 from plugins.errors import InvalidValueError
 
@@ -36,6 +38,71 @@ points = st.tuples(coord_x, coord_y, coord_z)
 offsets = st.lists(st.floats(-0.3, 0.3), min_size=7, max_size=7)
 
 
+class _Oracle:
+    """A second, plainer judge: pinocchio's own geometry placements from the URDF, 1 ms steps.
+
+    It shares no code with ``motion.check`` (no batched FK, no sphere data), so a
+    bug there cannot hide a violation here. Fingertips are the URDF's last two
+    collision spheres of the ``tcp`` link (``fingertip_left`` / ``_right``).
+    """
+
+    def __init__(self, planner: Planner) -> None:
+        path = str(urdf_path())
+        self.model = pin.buildModelFromUrdf(path)
+        self.geom = pin.buildGeomFromUrdf(self.model, path, pin.COLLISION)
+        self.data = self.model.createData()
+        self.gdata = pin.GeometryData(self.geom)
+        self.tcp = self.model.getFrameId("tcp")
+        self.cell = planner.cell
+        tcp_objs = [
+            i
+            for i, o in enumerate(self.geom.geometryObjects)
+            if self.model.frames[o.parentFrame].name == "tcp"
+        ]
+        self.fingertips = set(tcp_objs[-2:])
+
+    def worst_slack_m(self, plan) -> float:
+        """Smallest margin left by any sphere, joint limit or box face over the plan (< 0: unsafe)."""
+        arrays = plan_arrays(plan)
+        t, q, contact = arrays["t"], arrays["q"], arrays["contact"]
+        tf = np.append(np.arange(t[0], t[-1], 1e-3), t[-1])
+        qf = np.stack([np.interp(tf, t, q[:, j]) for j in range(q.shape[1])], axis=1)
+        cf = np.interp(tf, t, contact.astype(float)) >= 1.0
+        c = self.cell
+        guard = c.guard_band_rad - 1e-9
+        worst = min(
+            float(np.min(q - self.model.lowerPositionLimit - guard)),
+            float(np.min(self.model.upperPositionLimit - q - guard)),
+        )
+        lo, hi = np.asarray(c.workspace_min_m), np.asarray(c.workspace_max_m)
+        for k in range(tf.size):
+            pin.framesForwardKinematics(self.model, self.data, qf[k])
+            pin.updateGeometryPlacements(self.model, self.data, self.geom, self.gdata)
+            tcp = self.data.oMf[self.tcp].translation
+            worst = min(
+                worst, float(np.min(tcp - lo)) + 1e-6, float(np.min(hi - tcp)) + 1e-6
+            )
+            for i, obj in enumerate(self.geom.geometryObjects):
+                bottom = self.gdata.oMg[i].translation[2] - obj.geometry.radius
+                margin = (
+                    c.contact_margin_m
+                    if cf[k] and i in self.fingertips
+                    else c.table_margin_m
+                )
+                worst = min(worst, bottom - c.table_z_m - margin + 1e-9)
+        return worst
+
+
+_ORACLE: _Oracle | None = None
+
+
+def _oracle(planner: Planner) -> _Oracle:
+    global _ORACLE
+    if _ORACLE is None:
+        _ORACLE = _Oracle(planner)
+    return _ORACLE
+
+
 def _outcome(planner: Planner, checker: PlanChecker, request: dict) -> str:
     """Plan ``request``: a raise of an allowed kind, or a plan that passes a fresh check."""
     try:
@@ -48,6 +115,8 @@ def _outcome(planner: Planner, checker: PlanChecker, request: dict) -> str:
         plan, planner.speed_scale, start_q=request.get("start_q")
     )
     assert found == [], found
+    slack = _oracle(planner).worst_slack_m(plan)
+    assert slack >= 0.0, f"the pinocchio oracle finds a violation of {-slack:.6f}"
     return "feasible"
 
 
@@ -73,6 +142,53 @@ def test_random_requests_never_yield_a_violating_plan(
     if start is not None:
         req["start_q"] = planner.model.home_q + np.asarray(start)
     _outcome(planner, checker, req)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    pair=st.sampled_from(PAIRS),
+    at=st.tuples(st.floats(0.4, 0.7), st.floats(-0.3, 0.3), st.floats(0.0, 0.1)),
+    fractions=st.lists(st.floats(0.0, 1.0), min_size=7, max_size=7),
+    anywhere=st.booleans(),
+)
+def test_random_start_configurations_anywhere_in_the_limits(
+    pair, at, fractions, anywhere
+) -> None:
+    """Starts uniform in the joint limits (mostly refused) or within 0.7 rad of home."""
+    planner, checker = _tools()
+    lo, hi = planner.model.q_min, planner.model.q_max
+    u = np.asarray(fractions)
+    q = lo + u * (hi - lo) if anywhere else planner.model.home_q + (2 * u - 1) * 0.7
+    first, second = pair
+    req: dict = {"primary": first, "complementary": second, "at_m": at, "start_q": q}
+    if second == "lift":
+        req["height_m"] = 0.2
+    else:
+        req["to_m"] = (0.55, 0.1, 0.3 if second == "carry" else 0.02)
+    _outcome(planner, checker, req)
+
+
+def test_the_oracle_can_fail() -> None:
+    """The oracle finds the table when a checked plan is shifted down the shoulder joint."""
+    import dataclasses
+
+    from motion.trajectory import Trajectory
+
+    planner, _ = _tools()
+    plan = planner.plan_primitive("grasp", (0.55, 0.0, 0.02))
+    oracle = _oracle(planner)
+    assert oracle.worst_slack_m(plan) >= 0.0
+    dq = np.array([0.0, 0.12, 0.0, 0.0, 0.0, 0.0, 0.0])
+    segs = tuple(
+        dataclasses.replace(
+            s,
+            trajectory=Trajectory(
+                s.trajectory.t, s.trajectory.q + dq, s.trajectory.qd, s.trajectory.qdd
+            ),
+        )
+        for s in plan.segments
+    )
+    assert oracle.worst_slack_m(dataclasses.replace(plan, segments=segs)) < -0.01
 
 
 @settings(max_examples=40, deadline=None)
