@@ -108,7 +108,8 @@ def _check_against_uninterrupted(
 
 def test_twenty_kills_and_resumes_equal_the_uninterrupted_run(tmp_path):
     """20 SIGKILLs at random moments; the final log and learner equal an uninterrupted run's."""
-    _check_against_uninterrupted(tmp_path, steps=12, seed=11, kills=20)
+    # 80 records: room for 20 kills even when a killed process logs a few records first.
+    _check_against_uninterrupted(tmp_path, steps=20, seed=11, kills=20)
 
 
 @pytest.mark.slow

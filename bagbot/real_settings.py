@@ -1,0 +1,93 @@
+"""The ``[real]`` settings: the real cell's camera, arm driver, gripper and cell config."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Iterator, Mapping
+from typing import Any
+
+from bagbot.settings_base import Section, check_number
+from plugins.errors import ConfigError
+
+
+@dataclasses.dataclass(frozen=True)
+class RealSettings(Section, Mapping[str, Any]):
+    """The real cell (``world = "real"``): what ``bagbot.real_world.make_real_world`` reads.
+
+    It is also a read-only mapping of the options that are set (empty strings
+    and port 0 mean "unset: the driver's or the cell config's default"), so the
+    real world's factory reads it as ``config.real``.
+
+    Attributes:
+        camera: Camera registry name ("realsense", "files").
+        camera_options: Keyword options of the camera (e.g. ``color`` for "files").
+        driver: Arm driver registry name ("lbr-ros2").
+        gripper: Gripper registry name ("robotiq", or "none").
+        host: rosbridge host of the arm ("": the driver's default).
+        port: rosbridge port of the arm (0: the driver's default).
+        gripper_port: Serial device or ``tcp://HOST:PORT`` of the gripper ("": default).
+        cell_config: The cell config TOML (``bagbot calibrate`` writes it).
+        bag: Bag profile the perception uses ("": the ``[sim]`` bag).
+        yes: Move without asking before every plan (the ``--yes`` flag).
+    """
+
+    SECTION = "real"
+    camera: str = "realsense"
+    camera_options: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+    driver: str = "lbr-ros2"
+    gripper: str = "robotiq"
+    host: str = ""
+    port: int = 0
+    gripper_port: str = ""
+    cell_config: str = ""
+    bag: str = ""
+    yes: bool = False
+
+    def __post_init__(self) -> None:
+        src = "real settings"
+        for name in ("camera", "driver", "gripper"):
+            value = getattr(self, name)
+            if not isinstance(value, str) or not value:
+                raise ConfigError(
+                    src, f"{value!r} is not a registry name", key=f"real.{name}"
+                )
+        for name in ("host", "gripper_port", "cell_config", "bag"):
+            if not isinstance(getattr(self, name), str):
+                raise ConfigError(
+                    src, f"{getattr(self, name)!r} is not a string", key=f"real.{name}"
+                )
+        check_number(src, "real.port", self.port, 0, 65535, True)
+        if not isinstance(self.yes, bool):
+            raise ConfigError(src, f"{self.yes!r} is not true/false", key="real.yes")
+        if not isinstance(self.camera_options, Mapping):
+            raise ConfigError(src, "must be a table", key="real.camera_options")
+        object.__setattr__(self, "camera_options", dict(self.camera_options))
+
+    def _options(self) -> dict[str, Any]:
+        """The options that are set, as the factory's keywords."""
+        out: dict[str, Any] = {}
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if value in ("", 0) and not isinstance(value, bool):
+                continue
+            out[f.name] = dict(value) if isinstance(value, Mapping) else value
+        if self.gripper == "none":
+            out["gripper"] = None
+        if not out.get("camera_options"):
+            out.pop("camera_options", None)
+        return out
+
+    def __getitem__(self, key: str) -> Any:
+        return self._options()[key]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._options())
+
+    def __len__(self) -> int:
+        return len(self._options())
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON/TOML-ready dict."""
+        out = super().to_dict()
+        out["camera_options"] = dict(self.camera_options)
+        return out
