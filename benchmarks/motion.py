@@ -13,7 +13,9 @@ import argparse
 import os
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 # this file is called motion.py: keep its folder from shadowing the motion package
 _here = str(Path(__file__).resolve().parent)
@@ -122,6 +124,13 @@ def ms(x: float) -> str:
     return f"{x * 1e3:9.2f} ms"
 
 
+def stat_row(
+    name: str, samples_s: Any, fmt: Callable[[float], str], note: str
+) -> tuple[str, str, str, str]:
+    """A table row: name, median and p99 of ``samples_s`` (seconds) formatted, note."""
+    return name, fmt(np.median(samples_s)), fmt(np.percentile(samples_s, 99)), note
+
+
 def main() -> None:
     """Run every row and print the table."""
     ap = argparse.ArgumentParser(description=__doc__)
@@ -135,48 +144,18 @@ def main() -> None:
     (t_osqp, c_osqp), (t_placo, c_placo) = ticks["osqp"], ticks["placo"]
     servo_t, topp_t, m = bench_segments(model, args.segments)
     rows = [
-        (
-            "controller tick osqp",
-            us(np.median(t_osqp)),
-            us(np.percentile(t_osqp, 99)),
-            "wall; target <= 60 / 150 us",
-        ),
-        (
-            "controller tick placo",
-            us(np.median(t_placo)),
-            us(np.percentile(t_placo, 99)),
-            "wall; same target stream",
-        ),
+        stat_row("controller tick osqp", t_osqp, us, "wall; target <= 60 / 150 us"),
+        stat_row("controller tick placo", t_placo, us, "wall; same target stream"),
         (
             "ratio osqp / placo",
             f"{np.median(t_osqp) / np.median(t_placo):9.2f} x ",
             f"{np.percentile(t_osqp, 99) / np.percentile(t_placo, 99):9.2f} x ",
             "wall",
         ),
-        (
-            "tick osqp, CPU time",
-            us(np.median(c_osqp)),
-            us(np.percentile(c_osqp, 99)),
-            "no preemption",
-        ),
-        (
-            "tick placo, CPU time",
-            us(np.median(c_placo)),
-            us(np.percentile(c_placo, 99)),
-            "no preemption",
-        ),
-        (
-            "servo one segment (osqp)",
-            ms(np.median(servo_t)),
-            ms(np.percentile(servo_t, 99)),
-            f"~{m} waypoints",
-        ),
-        (
-            "TOPP-RA one segment",
-            ms(np.median(topp_t)),
-            ms(np.percentile(topp_t, 99)),
-            f"{len(topp_t)} segments",
-        ),
+        stat_row("tick osqp, CPU time", c_osqp, us, "no preemption"),
+        stat_row("tick placo, CPU time", c_placo, us, "no preemption"),
+        stat_row("servo one segment (osqp)", servo_t, ms, f"~{m} waypoints"),
+        stat_row("TOPP-RA one segment", topp_t, ms, f"{len(topp_t)} segments"),
     ]
     rows += plan_rows(args.plans)
     print(f"{'row':36s} {'median':>12s} {'p99':>12s}  note")
