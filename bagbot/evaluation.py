@@ -82,6 +82,13 @@ class Evaluator:
         nxt = self.loop.observe()
         return nxt, task.reward(obs, nxt, self.scales, self.config.task), True
 
+    def _report(self, kind: str, step: int, attempt: int, success: bool) -> None:
+        """Tell the caller (progress bars) how an attempt ended."""
+        if self.on_attempt:
+            self.on_attempt(
+                {"kind": kind, "step": step, "attempt": attempt, "success": success}
+            )
+
     def _start(self, step: int) -> Observation:
         return set_up_step(self.world, self.loop, step)[0]
 
@@ -102,15 +109,7 @@ class Evaluator:
                     break
                 obs = nxt
             wins += ok
-            if self.on_attempt:
-                self.on_attempt(
-                    {
-                        "kind": "per-step",
-                        "step": step,
-                        "attempt": attempt,
-                        "success": ok,
-                    }
-                )
+            self._report("per-step", step, attempt, ok)
         return wins, (sum(rewards) / len(rewards) if rewards else 0.0)
 
     def from_step(self, step: int) -> int:
@@ -132,15 +131,7 @@ class Evaluator:
                 obs = nxt
             ok = obs.state == TaskState.SUCCESS
             wins += ok
-            if self.on_attempt:
-                self.on_attempt(
-                    {
-                        "kind": "from-step",
-                        "step": step,
-                        "attempt": attempt,
-                        "success": ok,
-                    }
-                )
+            self._report("from-step", step, attempt, ok)
         return wins
 
     def run(

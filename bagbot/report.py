@@ -25,6 +25,16 @@ STEP_TITLES = (
     "(d) step 4: carry",
 )
 BAG_LABELS = {"bag1": "Bag 1", "bag2": "Bag 2", "bag3": "Bag 3"}
+#: Header of the success tables (Tables 4 and 5).
+SUCCESS_COLUMNS = [
+    "Experiment",
+    "Step 1",
+    "Step 2",
+    "Step 3",
+    "Step 4",
+    "From step 1",
+    "From step 2",
+]
 
 
 def _table(title: str, header: list[str], rows: list[list[str]]) -> str:
@@ -103,6 +113,14 @@ def _successes(values: list[float], attempts: int) -> list[str]:
     return [f"{10.0 * v / attempts:.1f}" for v in values]
 
 
+def _with_paper(label: str, sim: list[str], paper: Any) -> list[str]:
+    """A table row: each sim figure with the paper's beside it in brackets (when known)."""
+    return [
+        label,
+        *(v + (f" ({paper[i]})" if paper else "") for i, v in enumerate(sim)),
+    ]
+
+
 def table4(summary: dict[str, Any]) -> str:
     """Table 4: success per step and from steps 1 and 2, Bag 1 (out of 10)."""
     k = summary["settings"]["attempts"]
@@ -110,25 +128,12 @@ def table4(summary: dict[str, Any]) -> str:
     for label, r in summary["rows"].items():
         sim = _successes(r["success_per_step"] + r["success_from_step"], k)
         paper = PAPER_TABLE4.get(_paper_key(label))
-        rows.append(
-            [
-                label,
-                *(s + (f" ({paper[i]})" if paper else "") for i, s in enumerate(sim)),
-            ]
-        )
+        rows.append(_with_paper(label, sim, paper))
     for name in _paper_only(summary, PAPER_TABLE4):
         rows.append([name, *(f"- ({v})" for v in PAPER_TABLE4[name])])
     return _table(
         'Table 4. Success /10 after training, "bag 1" (sim mean over seeds, paper in brackets)',
-        [
-            "Experiment",
-            "Step 1",
-            "Step 2",
-            "Step 3",
-            "Step 4",
-            "From step 1",
-            "From step 2",
-        ],
+        SUCCESS_COLUMNS,
         rows,
     )
 
@@ -141,23 +146,10 @@ def table5(summary: dict[str, Any]) -> str:
         label = BAG_LABELS.get(bag, bag)
         sim = _successes(r["success_per_step"] + r["success_from_step"], k)
         paper = PAPER_TABLE5.get(label)
-        rows.append(
-            [
-                label,
-                *(s + (f" ({paper[i]})" if paper else "") for i, s in enumerate(sim)),
-            ]
-        )
+        rows.append(_with_paper(label, sim, paper))
     return _table(
         "Table 5. Success /10 of the trained Ours learner on three bags (sim, paper in brackets)",
-        [
-            "Experiment",
-            "Step 1",
-            "Step 2",
-            "Step 3",
-            "Step 4",
-            "From step 1",
-            "From step 2",
-        ],
+        SUCCESS_COLUMNS,
         rows,
     )
 

@@ -46,31 +46,20 @@ def _build(entry: RegistryEntry[Any], seed: int, steps_per_state: int) -> Any:
     return entry.factory(**kwargs)
 
 
+def _mean_per_state(per_run: list[Any]) -> dict[str, float]:
+    """Mean over runs of a per-state figure, keyed by state label."""
+    return {
+        s.label: float(np.mean([values[s] for values in per_run]))
+        for s in ACTIVE_STATES
+    }
+
+
 def _average(results: list[ToyResult]) -> dict[str, Any]:
     """Mean over runs of one learner's results, JSON-ready."""
-    labels = [s.label for s in ACTIVE_STATES]
     return {
         "learner": results[0].learner,
-        "mean_reward": dict(
-            zip(
-                labels,
-                [
-                    float(np.mean([r.mean_reward[s] for r in results]))
-                    for s in ACTIVE_STATES
-                ],
-                strict=True,
-            )
-        ),
-        "greedy_success": dict(
-            zip(
-                labels,
-                [
-                    float(np.mean([r.greedy_success[s] for r in results]))
-                    for s in ACTIVE_STATES
-                ],
-                strict=True,
-            )
-        ),
+        "mean_reward": _mean_per_state([r.mean_reward for r in results]),
+        "greedy_success": _mean_per_state([r.greedy_success for r in results]),
         "chain_success": float(np.mean([r.chain_success for r in results])),
     }
 
