@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from motion.check import checker_for
 from motion.drivers.base import ExecutionResult, Gripper, JointState
 from motion.drivers.lbr_settings import LbrRos2Settings
 from motion.drivers.lbr_support import make_transport, recheck, scaled, stop_after_loss
@@ -207,11 +208,8 @@ class LbrRos2Driver:
         if s.workspace_min_m is None or s.workspace_max_m is None:
             return
         box = {"min_m": list(s.workspace_min_m), "max_m": list(s.workspace_max_m)}
-        if seg.tcp_m is None:
-            raise WorkspaceViolationError(
-                seg.name, [float("nan")] * 3, f"{box} (segment carries no TCP path)"
-            )
-        tcp = np.asarray(seg.tcp_m, dtype=float).reshape(-1, 3)
+        # the TCP from the joint positions (the check's own FK), not the plan's claim
+        tcp = checker_for(None, self.cell).points(seg.trajectory.q)[1]
         lo, hi = np.asarray(s.workspace_min_m), np.asarray(s.workspace_max_m)
         bad = np.where(np.any((tcp < lo) | (tcp > hi), axis=1))[0]
         if bad.size:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from motion.check import certify
+from motion.check import certify, checker_for
 from motion.plan import GripperCommand, GripperEvent, Plan, Segment
 from motion.trajectory import Trajectory
 from plugins.states import Primitive
@@ -47,13 +47,7 @@ def small_plan(
     points = [q_a, q_b]
     for k in range(segments):
         traj = cosine_move(points[k % 2], points[(k + 1) % 2], duration_s)
-        tcp = np.column_stack(
-            [
-                np.full(traj.t.size, 0.55),
-                np.zeros(traj.t.size),
-                np.linspace(0.3, 0.2, traj.t.size),
-            ]
-        )
+        tcp = checker_for().points(traj.q)[1]  # the real TCP path, metres
         segs.append(Segment(Primitive.GRASP, f"seg{k}", traj, contact=False, tcp_m=tcp))
     events = (
         (GripperEvent(0, GripperCommand.CLOSE, 0.2),)

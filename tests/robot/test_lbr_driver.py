@@ -162,10 +162,11 @@ def test_fault_plan_changed_after_the_check(rosbridge):
 
 
 def test_fault_workspace_box(rosbridge):
-    """A TCP path outside the configured box is refused before motion."""
+    """A TCP path (from the joints' FK) outside the driver's box is refused before motion."""
     server = rosbridge()
+    # the plan starts at home, TCP x = 0.775 m: beyond this box's x = 0.7 m
     driver = driver_for(
-        server, workspace_min_m=(0.6, -0.4, 0.0), workspace_max_m=(0.9, 0.4, 0.8)
+        server, workspace_min_m=(0.25, -0.4, 0.0), workspace_max_m=(0.7, 0.4, 0.8)
     )
     try:
         with pytest.raises(WorkspaceViolationError, match="seg0"):
