@@ -52,7 +52,8 @@ def run(args: argparse.Namespace) -> int:
         "sim": {"bag": args.bag, "planning": args.planning, "observer": args.observer},
         "eval": {"attempts": args.attempts},
         "train": {"seed": args.seed},
-        "real": real_changes(args),
+        # --yes is never inherited from the training run: say it again.
+        "real": {**real_changes(args), "yes": bool(args.yes)},
     }
     if args.world:
         changes["world"] = args.world

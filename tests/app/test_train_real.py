@@ -236,3 +236,27 @@ def test_gate_rejection_and_closed_input(loopback_cell, tmp_path, monkeypatch, c
     ]
     assert records[0]["status"] == "rejected" and not records[0]["counted"]
     assert len(records) == 1
+
+
+def test_evaluate_never_inherits_yes(monkeypatch, tmp_path):
+    """A run trained with --yes: `evaluate --world real` asks again unless --yes is given again."""
+    import bagbot.real_world
+
+    run_dir = tmp_path / "run"
+    fast = ["--observer", "oracle", "--planning", "skip", "--steps-per-state", "1"]
+    assert main(["train", *fast, "--run-dir", str(run_dir), "--json"]) == 0
+    config_path = run_dir / "config.toml"
+    config_path.write_text(config_path.read_text().replace("yes = false", "yes = true"))
+    seen = []
+
+    class Stop(BagbotError):
+        pass
+
+    def capture(config=None, seed=0, **kwargs):
+        seen.append(dict(config.real))
+        raise Stop("captured")
+
+    monkeypatch.setattr(bagbot.real_world, "make_real_world", capture)
+    assert main(["evaluate", str(run_dir), "--world", "real"]) == 2
+    assert main(["evaluate", str(run_dir), "--world", "real", "--yes"]) == 2
+    assert [s["yes"] for s in seen] == [False, True]
