@@ -260,3 +260,21 @@ def test_evaluate_never_inherits_yes(monkeypatch, tmp_path):
     assert main(["evaluate", str(run_dir), "--world", "real"]) == 2
     assert main(["evaluate", str(run_dir), "--world", "real", "--yes"]) == 2
     assert [s["yes"] for s in seen] == [False, True]
+
+
+@pytest.mark.slow  # librealsense takes about 15 s to find no device
+def test_unplugged_realsense_exits_2_before_anything(tmp_path, capsys):
+    """--camera realsense with no camera attached: one line naming the camera, exit 2, no run dir."""
+    pytest.importorskip("pyrealsense2")
+    cell = tmp_path / "cell.toml"
+    cell.write_text(
+        "[camera]\nT_base_camera = [[0.0, -1.0, 0.0, 0.55], [-1.0, 0.0, 0.0, 0.0],"
+        " [0.0, 0.0, -1.0, 1.17], [0.0, 0.0, 0.0, 1.0]]\n"
+    )
+    run_dir = tmp_path / "run"
+    argv = ["train", "--world", "real", "--camera", "realsense", "--host", "127.0.0.1"]
+    argv += ["--port", "9", "--cell", str(cell), "--run-dir", str(run_dir)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "realsense" in err[0]
+    assert not run_dir.exists()
