@@ -246,3 +246,19 @@ def test_the_same_request_gives_the_same_plan(planner: Planner) -> None:
     assert len(a.segments) == len(b.segments)
     for sa, sb in zip(a.segments, b.segments, strict=True):
         assert np.array_equal(sa.trajectory.q, sb.trajectory.q)
+
+
+def test_unsafe_joint_space_return_falls_back_to_a_tcp_line(
+    planner: Planner, checker: PlanChecker
+) -> None:
+    """A scratch+drag whose straight joint-space return would fail the check goes home by a TCP line."""
+    at, to = (0.6814, 0.3325, 0.0220), (0.4571, 0.1893, 0.0178)
+    plan = planner.plan_primitive("scratch", at, to_m=to, complementary="drag")
+    names = [s.name for s in plan.segments]
+    assert names[-2:] == ["home_line", "return"], names
+    assert plan.is_certified() and checker.check_plan(plan, planner.speed_scale) == []
+    # the direct joint-space move from the retreat would have failed on its own
+    retreat = plan.segments[names.index("retreat")].trajectory.q[-1]
+    direct = planner._joint_move(Primitive.DRAG, "return", retreat, planner.start_q)
+    assert planner._violations(direct)
+    assert np.allclose(plan.segments[-1].trajectory.q[-1], planner.start_q)
