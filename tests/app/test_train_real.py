@@ -278,3 +278,18 @@ def test_unplugged_realsense_exits_2_before_anything(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "realsense" in err[0]
     assert not run_dir.exists()
+
+
+@pytest.mark.robot
+@pytest.mark.slow  # about 25 s of real-time loopback motion
+def test_train_real_whole_schedule_over_loopback(loopback_cell, tmp_path, monkeypatch):
+    """N=1 over all four stages: each set-up after a move finds the arm home again; run finishes."""
+    run_dir = tmp_path / "run"
+    monkeypatch.setattr(sys, "stdin", io.StringIO("y\n" * 8))
+    assert main(_real_argv(loopback_cell, run_dir, "--yes", "--json")) == 0
+    records = [
+        json.loads(line) for line in (run_dir / "steps.jsonl").read_text().splitlines()
+    ]
+    assert len(records) == 4 and [r["stage"] for r in records] == [0, 1, 2, 3]
+    assert sum(r["status"] == "executed" for r in records) >= 2
+    assert (run_dir / "learner.json").exists() and (run_dir / "summary.json").exists()
