@@ -388,7 +388,8 @@ class Planner(PlannerInput):
         straight TCP line to the start's TCP position, tool down, inside the box
         and above the table like every line, and then the short joint-space
         move that turns the tool back to the start orientation; if that turn
-        still fails, the line goes to a point ``RETURN_RISE_M`` higher instead.
+        still fails, the line goes to a point ``RETURN_RISE_M`` higher instead,
+        and then to one that is also pulled halfway towards the box centre.
         If neither passes, the direct move stays and the plan check refuses it.
         """
         out: list[Segment] = []
@@ -409,13 +410,18 @@ class Planner(PlannerInput):
         # unsafe there) to a point higher above it; the first that passes wins
         home = self.model.tcp_position(q0)
         top = self.cell.workspace_max_m[2] - 0.02  # stay a little inside the box
+        # the third pulls in halfway to the box centre: a start TCP near the reach
+        # rim may be out of reach with the tool down
+        centre = (np.asarray(self.cell.workspace_min_m) + self.cell.workspace_max_m) / 2
+        inward = home + 0.5 * (centre - home)
         waypoints = [
             home,
             np.array([home[0], home[1], min(home[2] + RETURN_RISE_M, top)]),
+            np.array([inward[0], inward[1], min(home[2] + RETURN_RISE_M, top)]),
         ]
         tried: list[Segment] = []
         for k, waypoint in enumerate(waypoints):
-            name = "home_line" if k == 0 else "home_rise"
+            name = ("home_line", "home_rise", "home_inward")[k]
             key = tuple(float(v) for v in waypoint)
             log.debug(
                 "joint-space return fails the check; trying a TCP line to %s", key
