@@ -88,100 +88,51 @@ class SampleChecker(CheckModel):
                 )
             ]
 
+        def add(
+            kind: str,
+            where: str,
+            excess: NDArray,
+            tol: float,
+            value: NDArray,
+            limit: NDArray | float,
+            times: NDArray = t,
+            segs: NDArray = seg_k,
+        ) -> None:
+            self._worst(
+                out, kind, where, excess, tol, value, limit, times, segs, time_offset_s
+            )
+
         # Joint positions inside the guarded limits (linear interpolation keeps
         # the extremes at the samples).
         lo = self.q_min + self.cell.guard_band_rad
         hi = self.q_max - self.cell.guard_band_rad
+        tol_q = self.tol.position_rad
         for j, name in enumerate(self.joint_names):
-            self._worst(
-                out,
-                "joint_position_low",
-                name,
-                lo[j] - q[:, j],
-                self.tol.position_rad,
-                q[:, j],
-                lo[j],
-                t,
-                seg_k,
-                time_offset_s,
-            )
-            self._worst(
-                out,
-                "joint_position_high",
-                name,
-                q[:, j] - hi[j],
-                self.tol.position_rad,
-                q[:, j],
-                hi[j],
-                t,
-                seg_k,
-                time_offset_s,
-            )
-        # Velocities and accelerations, as given and as finite differences.
+            add("joint_position_low", name, lo[j] - q[:, j], tol_q, q[:, j], lo[j])
+            add("joint_position_high", name, q[:, j] - hi[j], tol_q, q[:, j], hi[j])
+
+        # Velocities and accelerations, as given and as finite differences:
+        # (kind, |value| (K, 7), limit (7,), relative slack, times, segments).
         v_lim = self.v_max * scale_v
         a_lim = self.a_max * scale_a
-        for j, name in enumerate(self.joint_names):
-            vl, al = (
-                v_lim[j] * (1 + self.tol.velocity_rel),
-                a_lim[j] * (1 + self.tol.acceleration_rel),
-            )
-            self._worst(
-                out,
-                "joint_velocity",
-                name,
-                np.abs(qd[:, j]) - vl,
-                0.0,
-                np.abs(qd[:, j]),
-                v_lim[j],
-                t,
-                seg_k,
-                time_offset_s,
-            )
-            self._worst(
-                out,
-                "joint_acceleration",
-                name,
-                np.abs(qdd[:, j]) - al,
-                0.0,
-                np.abs(qdd[:, j]),
-                a_lim[j],
-                t,
-                seg_k,
-                time_offset_s,
-            )
+        rel_v, rel_a = self.tol.velocity_rel, self.tol.acceleration_rel
+        rates = [
+            ("joint_velocity", np.abs(qd), v_lim, rel_v, t, seg_k),
+            ("joint_acceleration", np.abs(qdd), a_lim, rel_a, t, seg_k),
+        ]
         if n >= 2:
             dt = np.diff(t)
             vel = np.diff(q, axis=0) / dt[:, None]
-            for j, name in enumerate(self.joint_names):
-                vl = v_lim[j] * (1 + self.tol.velocity_rel)
-                self._worst(
-                    out,
-                    "fd_velocity",
-                    name,
-                    np.abs(vel[:, j]) - vl,
-                    0.0,
-                    np.abs(vel[:, j]),
-                    v_lim[j],
-                    t[1:],
-                    seg_k[1:],
-                    time_offset_s,
-                )
+            rates.append(("fd_velocity", np.abs(vel), v_lim, rel_v, t[1:], seg_k[1:]))
         if n >= 3:
             acc = 2.0 * np.diff(vel, axis=0) / (dt[1:] + dt[:-1])[:, None]
+            rates.append(
+                ("fd_acceleration", np.abs(acc), a_lim, rel_a, t[1:-1], seg_k[1:-1])
+            )
+        for kind, mag, lim, rel, times, segs in rates:
             for j, name in enumerate(self.joint_names):
-                al = a_lim[j] * (1 + self.tol.acceleration_rel)
-                self._worst(
-                    out,
-                    "fd_acceleration",
-                    name,
-                    np.abs(acc[:, j]) - al,
-                    0.0,
-                    np.abs(acc[:, j]),
-                    a_lim[j],
-                    t[1:-1],
-                    seg_k[1:-1],
-                    time_offset_s,
-                )
+                excess = mag[:, j] - lim[j] * (1 + rel)
+                add(kind, name, excess, 0.0, mag[:, j], lim[j], times, segs)
 
         # Geometry at 1 ms: resample linearly between the samples.
         tf, qf, cf, sf = self._resample(t, q, contact_k, seg_k)
@@ -193,48 +144,37 @@ class SampleChecker(CheckModel):
             self.cell.contact_margin_m,
             self.cell.table_margin_m,
         )
-        for s, name in enumerate(self.sphere_names):
+        tol_c = self.tol.clearance_m
+        for k, name in enumerate(self.sphere_names):
             kind = (
-                "fingertip_clearance" if self.sphere_is_finger[s] else "table_clearance"
+                "fingertip_clearance" if self.sphere_is_finger[k] else "table_clearance"
             )
-            self._worst(
-                out,
-                kind,
-                name,
-                margin[:, s] - bottom[:, s],
-                self.tol.clearance_m,
-                bottom[:, s],
-                margin[:, s],
-                tf,
-                sf,
-                time_offset_s,
-            )
+            gap = bottom[:, k]
+            add(kind, name, margin[:, k] - gap, tol_c, gap, margin[:, k], tf, sf)
         box_lo = np.asarray(self.cell.workspace_min_m)
         box_hi = np.asarray(self.cell.workspace_max_m)
+        tol_w = self.tol.workspace_m
         for a, axis in enumerate("xyz"):
-            self._worst(
-                out,
+            x = tcp[:, a]
+            add(
                 "workspace_low",
                 f"tcp {axis}",
-                box_lo[a] - tcp[:, a],
-                self.tol.workspace_m,
-                tcp[:, a],
+                box_lo[a] - x,
+                tol_w,
+                x,
                 box_lo[a],
                 tf,
                 sf,
-                time_offset_s,
             )
-            self._worst(
-                out,
+            add(
                 "workspace_high",
                 f"tcp {axis}",
-                tcp[:, a] - box_hi[a],
-                self.tol.workspace_m,
-                tcp[:, a],
+                x - box_hi[a],
+                tol_w,
+                x,
                 box_hi[a],
                 tf,
                 sf,
-                time_offset_s,
             )
 
         # The batched FK must agree with pinocchio's.
