@@ -20,6 +20,7 @@ The process pins itself to one core (the last one it may use, or
 shared machine stretches.
 
     .venv/bin/python benchmarks/physics.py [--steps-per-state 1] [--seed 0]
+        [--config run.toml]   # its [physics] table: compare a model change side by side
 """
 
 from __future__ import annotations
@@ -90,9 +91,11 @@ def rate(world: PhysicsWorld, state: str, n: int) -> tuple[float, float, float]:
     return n / cpu, ncon / n, iters / n
 
 
-def training_steps(steps_per_state: int, seed: int) -> list[dict[str, float]]:
+def training_steps(
+    base: RunConfig, steps_per_state: int, seed: int
+) -> list[dict[str, float]]:
     """CPU, wall and simulated seconds of each training step of a short run."""
-    config = RunConfig().replace(
+    config = base.replace(
         world="mujoco",
         train={"steps_per_state": steps_per_state, "seed": seed},
     )
@@ -131,11 +134,18 @@ def main() -> int:
     parser.add_argument(
         "--skip-training", action="store_true", help="part 1 only (the step rates)"
     )
+    parser.add_argument(
+        "--config",
+        type=Path,
+        default=None,
+        help="a run config whose [physics] table builds the world (default: the defaults)",
+    )
     args = parser.parse_args()
+    base = RunConfig.load(args.config) if args.config is not None else RunConfig()
     if hasattr(os, "sched_setaffinity"):
         core = args.core if args.core is not None else max(os.sched_getaffinity(0))
         os.sched_setaffinity(0, {core})
-    world = PhysicsWorld(seed=args.seed)
+    world = PhysicsWorld(settings=base.physics, seed=args.seed)
     dt = float(world.sim.model.opt.timestep)
     labels = {
         "asleep": "bag asleep (arm and hand only)",
@@ -145,6 +155,8 @@ def main() -> int:
     }
     width = 44
     print(f"load average before: {' '.join(f'{v:.1f}' for v in os.getloadavg())}")
+    if args.config is not None:
+        print(f"[physics] of {args.config}: {base.physics.to_dict()}")
     print(
         f"{'physics, dt = %g ms' % (dt * 1e3):<{width}} {'steps/CPU s':>11} {'RTF':>6}"
         f" {'contacts':>8} {'iters':>5}"
@@ -157,7 +169,7 @@ def main() -> int:
     world.close()
     if args.skip_training:
         return 0
-    rows = training_steps(args.steps_per_state, args.seed)
+    rows = training_steps(base, args.steps_per_state, args.seed)
     print(
         f"{'training step (start state)':<{width}} {'CPU s':>11} {'wall s':>6}"
         f" {'sim s':>8} {'RTF':>5}  status"

@@ -155,7 +155,7 @@ def build_xml(
         root,
         "option",
         timestep=f"{settings.timestep_s:g}",
-        integrator="implicitfast",
+        integrator=settings.integrator,
         cone="elliptic",
         impratio="10",
         solver={"cg": "CG", "newton": "Newton"}[settings.solver],
@@ -375,10 +375,17 @@ def bag_xml(
         contype=CLOTH_BIT,
         conaffinity=CLOTH_HITS,
     )
-    ET.SubElement(
-        flex,
-        "edge",
-        equality="true",
-        damping=f"{settings.edge_damping:g}",
-    )
+    edge = {"equality": "true"}
+    if settings.integrator != "discrete":  # the discrete integrator takes none
+        edge["damping"] = f"{settings.edge_damping:g}"
+    ET.SubElement(flex, "edge", **edge)
+    if settings.bend_young_pa > 0:  # a cloth that resists bending (MuJoCo's shell)
+        ET.SubElement(
+            flex,
+            "elasticity",
+            young=f"{settings.bend_young_pa:g}",
+            poisson="0",
+            thickness=f"{settings.bend_thickness_m:g}",
+            elastic2d="bend",
+        )
     return flex

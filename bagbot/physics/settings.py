@@ -38,6 +38,8 @@ BOUNDS: dict[str, tuple[float, float, bool]] = {
     "cloth_radius_m": (0.0005, 0.02, False),
     "cloth_friction": (0.0, 10.0, False),
     "edge_damping": (0.0, 100.0, False),
+    "bend_young_pa": (0.0, 1e10, False),
+    "bend_thickness_m": (1e-5, 0.01, False),
     "weld_pool": (1, 64, True),
     "weld_reach_m": (0.0, 0.1, False),
     "settle_s": (0.0, 10.0, False),
@@ -47,9 +49,16 @@ BOUNDS: dict[str, tuple[float, float, bool]] = {
     "sleep_tolerance": (0.0, 1.0, False),
 }
 #: The switches (true / false).
-SWITCHES = ("self_collision", "cloth_self_friction", "vertex_table_contact", "sleep")
+SWITCHES = (
+    "self_collision",
+    "cloth_self_friction",
+    "vertex_table_contact",
+    "sleep",
+)
 #: MuJoCo's constraint solvers the world may use (PGS does not take the cloth).
 SOLVERS = ("cg", "newton")
+#: MuJoCo's integrators the world may use: bending elasticity needs "discrete".
+INTEGRATORS = ("implicitfast", "discrete")
 SOURCE = "physics settings"
 
 
@@ -73,7 +82,14 @@ class PhysicsSettings(Section):
         bag_mass_kg: Mass of the whole bag.
         cloth_radius_m: Collision radius (half the thickness) of the cloth.
         cloth_friction: Sliding friction of the cloth.
-        edge_damping: Damping of the edge constraints.
+        edge_damping: Damping of the edge constraints (``implicitfast`` only:
+            MuJoCo's discrete integrator takes no edge damping).
+        bend_young_pa, bend_thickness_m: The cloth's bending elasticity (MuJoCo's
+            ``elastic2d="bend"``), a Young's modulus, Pa, over an elastic
+            thickness, m; bending rigidity E t^3 / 12. 0: no bending stiffness
+            (a limp cloth). Needs ``integrator = "discrete"``.
+        integrator: MuJoCo's integrator, "implicitfast" or "discrete" (4.0's,
+            which integrates flex elasticity; implicitfast no longer does).
         self_collision: Cloth-cloth contacts (the two panels and a fold).
         cloth_self_friction: Friction between cloth layers (``condim`` 3); off,
             cloth slides on cloth without friction (``condim`` 1: a third of the
@@ -122,6 +138,9 @@ class PhysicsSettings(Section):
     cloth_radius_m: float = 0.004
     cloth_friction: float = 0.8
     edge_damping: float = 0.05
+    bend_young_pa: float = 0.0
+    bend_thickness_m: float = 0.001
+    integrator: str = "implicitfast"
     self_collision: bool = True
     cloth_self_friction: bool = True
     vertex_table_contact: bool = False
@@ -148,6 +167,14 @@ class PhysicsSettings(Section):
                     key=f"physics.{name}",
                 )
         check_choice(SOURCE, "physics.solver", self.solver, SOLVERS)
+        check_choice(SOURCE, "physics.integrator", self.integrator, INTEGRATORS)
+        if self.bend_young_pa > 0 and self.integrator != "discrete":
+            raise ConfigError(
+                SOURCE,
+                f'{self.bend_young_pa!r} needs integrator = "discrete" (MuJoCo '
+                f"integrates flex elasticity only there), not {self.integrator!r}",
+                key="physics.bend_young_pa",
+            )
         grid = self.bag_grid
         if (
             not isinstance(grid, tuple | list)

@@ -63,6 +63,8 @@ def test_no_physics_section_gives_the_defaults() -> None:
         ("bag_grid", [9], "two integers in [4, 40]"),
         ("sleep", 1, "true/false"),
         ("solver", "pgs", "one of cg, newton"),
+        ("integrator", "euler", "one of implicitfast, discrete"),
+        ("bend_young_pa", -1.0, "[0, 1e+10]"),
         ("bag_opening_m", 0.5, "wider than the bag"),
     ],
 )
@@ -73,6 +75,17 @@ def test_a_bad_physics_value_is_named(key: str, value: object, expected: str) ->
     assert err.value.key == f"physics.{key}"
     assert expected in err.value.reason
     assert "run.toml" in str(err.value)
+
+
+def test_bending_under_the_implicit_integrator_is_refused() -> None:
+    """Bending elasticity under implicitfast is refused by name (MuJoCo integrates it only in discrete)."""
+    with pytest.raises(ConfigError) as err:
+        RunConfig.from_mapping(
+            {"physics": {"bend_young_pa": 1e6, "integrator": "implicitfast"}},
+            "run.toml",
+        )
+    assert err.value.key == "physics.bend_young_pa"
+    assert 'integrator = "discrete"' in err.value.reason
 
 
 def test_an_unknown_physics_key_lists_the_known_ones() -> None:
@@ -86,7 +99,7 @@ def test_an_unknown_physics_key_lists_the_known_ones() -> None:
 def test_every_setting_has_a_range_or_is_a_switch() -> None:
     """No [physics] field escapes the checks: bounds, a switch, the grid or the solver's choice."""
     names = {f.name for f in dataclasses.fields(PhysicsSettings)}
-    assert names == set(BOUNDS) | set(SWITCHES) | {"bag_grid", "solver"}
+    assert names == set(BOUNDS) | set(SWITCHES) | {"bag_grid", "solver", "integrator"}
     for name, (low, high, _) in BOUNDS.items():
         assert low <= getattr(PhysicsSettings(), name) <= high, name
 
@@ -120,3 +133,30 @@ def test_the_mujoco_world_is_built_from_the_physics_section() -> None:
         assert len(world.sim.bag.points_m) == 5 * 6 + 3 * 5
     finally:
         world.close()
+
+
+def test_bending_elasticity_reaches_the_model() -> None:
+    """bend_young_pa under the discrete integrator gives the cloth bending terms; 0 gives none."""
+    pytest.importorskip(
+        "mujoco", reason="the [physics] extra (mujoco) is not installed"
+    )
+    import mujoco
+    import numpy as np
+
+    from bagbot.physics.settings import PhysicsSettings
+    from bagbot.physics.sim import CellSim
+    from motion.cell import Cell
+    from perception.geometry import default_camera
+
+    limp = CellSim(Cell(), default_camera(), PhysicsSettings())
+    stiff = CellSim(
+        Cell(),
+        default_camera(),
+        PhysicsSettings(integrator="discrete", bend_young_pa=1e6),
+    )
+    assert limp.model.opt.integrator == int(mujoco.mjtIntegrator.mjINT_IMPLICITFAST)
+    assert stiff.model.opt.integrator == int(mujoco.mjtIntegrator.mjINT_DISCRETE)
+    assert not np.any(limp.model.flex_bending)
+    assert np.any(stiff.model.flex_bending)
+    # the discrete integrator takes no edge damping
+    assert float(stiff.model.flex_edgedamping[0]) == 0.0

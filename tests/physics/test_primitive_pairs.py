@@ -141,9 +141,9 @@ def fold_middle(world: PhysicsWorld) -> list[tuple[float, float]]:
 @pytest.mark.xfail(
     raises=AssertionError,
     strict=False,
-    reason="not robust at 2 tries per arm: seam corner 1/2 vs fold 0/2 on the planner "
-    "of 85e64aa, 0/2 vs 1/2 after the TOPP-RA grid change (shorter, faster plans); the "
-    "comparison needs more tries than the slow pass affords (docs/physics-world.md)",
+    reason="not shown by this physics: at 6 tries per arm (seeds 100-105) the seam corner "
+    "gave A_bag > A_th 0/6 and the fold 1/6 (with bending stiffness 1/4 and 2/5): a "
+    "released bag heaps where it hung wherever it was held (docs/physics-world.md)",
 )
 def test_grasp_lift_at_a_seam_corner_unfolds_more_often_than_at_the_fold(
     loop: Loop, capsys: pytest.CaptureFixture[str]
@@ -212,9 +212,9 @@ def scratch_rim(both_layers: bool) -> Chooser:
 @pytest.mark.xfail(
     raises=AssertionError,
     strict=False,
-    reason="not robust at 2 tries per arm: top layer 2/2 vs both layers 1/2 on the "
-    "planner of 85e64aa, 0/2 vs 2/2 after the TOPP-RA grid change; perception also read "
-    "a both-layers try as opened just above A_oth (docs/physics-world.md)",
+    reason="not shown by this physics: at 6 tries per arm (seeds 100-105) the top-layer "
+    "pinch opened the mouth 4/6 and the both-layers pinch 4/6; the weld takes both rims "
+    "and dragging them lifts the bottom panel's labels into view (docs/physics-world.md)",
 )
 def test_scratch_drag_of_the_top_layer_opens_the_mouth_and_of_both_layers_not(
     loop: Loop, capsys: pytest.CaptureFixture[str]
@@ -254,7 +254,8 @@ def place_in_mouth(
     reason="PICK never holds the 5 cm cube here: PICK is a free move, so its floor "
     "(table margin 3.2 cm + fingertip radius 1.55 cm + slack 0.5 cm) puts the fingertip "
     "spheres' centres 2.5 mm above the cube's top; the squeeze rides over its top edges "
-    "and the cube stays on the table (docs/physics-world.md, 'What each pair is for')",
+    "(flat pads inside the spheres squirted it out: 8 of 8 tries) and the cube stays on "
+    "the table (docs/physics-world.md, 'What each pair is for')",
 )
 def test_pick_place_into_the_open_mouth_leaves_the_cube_inside(
     loop: Loop, capsys: pytest.CaptureFixture[str]
