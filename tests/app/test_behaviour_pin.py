@@ -1,10 +1,14 @@
 """Behaviour pin: a fixed-seed training run's step log and dry-run JSON reports equal golden files.
 
 The golden files under ``tests/data/golden/`` were recorded from main before
-the issue-12 refactor. A refactor must leave them equal to the byte, apart
-from the fields it renames (listed in :data:`RENAMED`, mapped explicitly) and
-the wall-clock ``timings_ms`` of each step record (the one field that differs
-between two runs of the same code).
+the issue-12 refactor. A refactor must leave them equal, apart from the fields
+it renames (listed in :data:`RENAMED`, mapped explicitly) and the wall-clock
+``timings_ms`` of each step record (the one field that differs between two
+runs of the same code): the same keys, lists, strings, integers and booleans,
+and every float within :data:`FLOAT_REL_TOL` of the golden one. Floats are not
+compared to the byte because their last digits depend on the CPU the run is
+on (seen: a golden recorded on one machine and re-run on another differed in
+the 14th-16th significant digit, in FK and the TOPP-RA times, and nowhere else).
 
 Regenerate them, after a change that is meant to change behaviour, with::
 
@@ -16,6 +20,7 @@ from __future__ import annotations
 import contextlib
 import io
 import json
+import math
 import sys
 import tempfile
 from collections.abc import Iterator
@@ -54,6 +59,46 @@ RENAMED: dict[tuple[str, str], str] = {
 
 #: Per-step wall-clock timings: the only field of a step record that differs run to run.
 WALL_CLOCK_FIELDS = ("timings_ms",)
+
+
+#: Relative tolerance of a float against its golden value (see the module docstring).
+FLOAT_REL_TOL = 1e-9
+
+
+def first_difference(got: Any, want: Any, path: str = "") -> str | None:
+    """The dotted path of the first difference of two JSON values, or None if they agree.
+
+    Floats agree within FLOAT_REL_TOL (relative, with 1e-12 absolute near zero);
+    everything else, types included, must be equal.
+    """
+    if isinstance(want, float) or isinstance(got, float):
+        ok = (
+            isinstance(got, int | float)
+            and isinstance(want, int | float)
+            and not isinstance(got, bool)
+            and not isinstance(want, bool)
+            and math.isclose(got, want, rel_tol=FLOAT_REL_TOL, abs_tol=1e-12)
+        )
+        return None if ok else f"{path or '.'}: {got!r} != {want!r}"
+    if isinstance(want, dict) and isinstance(got, dict):
+        if list(got) != list(want):
+            return f"{path or '.'}: keys {list(got)} != {list(want)}"
+        for key in want:
+            found = first_difference(got[key], want[key], f"{path}.{key}")
+            if found:
+                return found
+        return None
+    if isinstance(want, list) and isinstance(got, list):
+        if len(got) != len(want):
+            return f"{path or '.'}: {len(got)} items != {len(want)}"
+        for k, (a, b) in enumerate(zip(got, want, strict=True)):
+            found = first_difference(a, b, f"{path}[{k}]")
+            if found:
+                return found
+        return None
+    if type(got) is not type(want) or got != want:
+        return f"{path or '.'}: {got!r} != {want!r}"
+    return None
 
 
 def _dump(record: Any) -> str:
@@ -125,13 +170,39 @@ def test_training_step_log_equals_the_golden_log() -> None:
     want = list(_golden_train())
     assert len(got) == len(want)
     for k, (a, b) in enumerate(zip(got, want, strict=True)):
-        assert a == b, f"record {k} differs from tests/data/golden/train_steps.jsonl"
+        found = first_difference(json.loads(a), json.loads(b))
+        assert found is None, (
+            f"record {k} differs from tests/data/golden/train_steps.jsonl at {found}"
+        )
 
 
 @pytest.mark.parametrize("name", sorted(DRY_RUNS))
 def test_dry_run_json_equals_the_golden_report(name: str) -> None:
-    """The dry-run JSON report of each primitive pair equals the golden one to the byte."""
-    assert dry_run_text(name) == _golden_dry_run(name)
+    """The dry-run JSON report of each primitive pair equals the golden one (floats to 1e-9)."""
+    found = first_difference(
+        json.loads(dry_run_text(name)), json.loads(_golden_dry_run(name))
+    )
+    assert found is None, f"dry_run_{name}.json differs at {found}"
+
+
+@pytest.mark.parametrize(
+    ("got", "want", "differs"),
+    [
+        ({"a": 1.0 + 1e-14}, {"a": 1.0}, False),
+        ({"a": 1.0 + 1e-6}, {"a": 1.0}, True),
+        ({"a": 1}, {"a": 1.0}, False),
+        ({"a": True}, {"a": 1.0}, True),
+        ({"a": "s1"}, {"a": "s0"}, True),
+        ({"a": [1, 2]}, {"a": [1, 2, 3]}, True),
+        ({"b": 1, "a": 1}, {"a": 1, "b": 1}, True),
+        ({"a": {"b": [0.5, "x"]}}, {"a": {"b": [0.5, "x"]}}, False),
+    ],
+)
+def test_the_comparison_tolerates_only_float_digits(
+    got: Any, want: Any, differs: bool
+) -> None:
+    """Floats agree to 1e-9 relative; a string, a length, a key order or a bool differs."""
+    assert (first_difference(got, want) is not None) is differs
 
 
 def write_goldens() -> None:
