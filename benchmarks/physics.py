@@ -14,6 +14,8 @@ Part 2, training steps on the MuJoCo world (set-up, render, perceive, select,
 plan, gate, physics, render, perceive, update, log): for each start state
 s0..s3 the CPU and wall time of the step, its simulated time and the
 real-time factor (simulated seconds per CPU second). Aim: <= 10 s per step.
+Then where the physics' CPU went: per plan segment (set-up and settling are
+"start" and "idle"), with the bag awake or asleep.
 
 The process pins itself to one core (the last one it may use, or
 ``--core``); the load average is printed beside the wall times, which a
@@ -91,8 +93,37 @@ def rate(world: PhysicsWorld, state: str, n: int) -> tuple[float, float, float]:
     return n / cpu, ncon / n, iters / n
 
 
+def watch_segments(
+    world: PhysicsWorld, into: dict[tuple[str, bool], list[float]]
+) -> None:
+    """Count each physics step's CPU time by the driver's segment and the bag's wakefulness.
+
+    ``into`` maps (segment, bag awake) to [steps, CPU seconds]; set-ups and
+    settling count as the segment names "start" and "idle".
+    """
+    sim = world.sim
+    m, d = sim.model, sim.data
+    tree = int(m.body_treeid[sim.bag_bodies[0]])
+    step = sim.step
+
+    def timed(n: int = 1) -> None:
+        for _ in range(int(n)):
+            t0 = time.process_time()
+            step(1)
+            cell = into.setdefault(
+                (world.driver.segment, bool(d.tree_awake[tree])), [0, 0.0]
+            )
+            cell[0] += 1
+            cell[1] += time.process_time() - t0
+
+    sim.step = timed  # type: ignore[method-assign]
+
+
 def training_steps(
-    base: RunConfig, steps_per_state: int, seed: int
+    base: RunConfig,
+    steps_per_state: int,
+    seed: int,
+    segments: dict[tuple[str, bool], list[float]] | None = None,
 ) -> list[dict[str, float]]:
     """CPU, wall and simulated seconds of each training step of a short run."""
     config = base.replace(
@@ -105,6 +136,8 @@ def training_steps(
         trainer.open_run_dir(fresh=True)
         trainer.loop.prepare()
         sim = trainer.world.sim
+        if segments is not None:
+            watch_segments(trainer.world, segments)
         try:
             while not trainer.finished():
                 n0, t0, c0 = sim.steps, time.perf_counter(), time.process_time()
@@ -169,7 +202,8 @@ def main() -> int:
     world.close()
     if args.skip_training:
         return 0
-    rows = training_steps(base, args.steps_per_state, args.seed)
+    segments: dict[tuple[str, bool], list[float]] = {}
+    rows = training_steps(base, args.steps_per_state, args.seed, segments)
     print(
         f"{'training step (start state)':<{width}} {'CPU s':>11} {'wall s':>6}"
         f" {'sim s':>8} {'RTF':>5}  status"
@@ -187,6 +221,17 @@ def main() -> int:
         f" {sum(r['sim'] for r in rows) / len(rows):8.1f}"
         f" {sum(r['sim'] for r in rows) / sum(cpus):5.2f}  aim <= 10 s a step"
     )
+    total = sum(cpu for _, cpu in segments.values()) or 1e-9
+    print(
+        f"{'physics CPU by plan segment (all steps)':<{width}} {'CPU s':>11} {'share':>6}"
+        f" {'steps':>8} {'steps/CPU s':>11}"
+    )
+    for (name, awake), (n, cpu) in sorted(segments.items(), key=lambda kv: -kv[1][1]):
+        label = f"{name}, bag {'awake' if awake else 'asleep'}"
+        print(
+            f"{label:<{width}} {cpu:11.1f} {cpu / total:6.0%} {n:8d}"
+            f" {n / max(cpu, 1e-9):11.0f}"
+        )
     print(f"load average after: {' '.join(f'{v:.1f}' for v in os.getloadavg())}")
     return 0
 

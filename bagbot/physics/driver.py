@@ -62,6 +62,11 @@ class PhysicsDriver:
         self.last_contacts: list[TableContact] = []
         self.last_tracking_rad: list[float] = []
 
+    @property
+    def segment(self) -> str:
+        """The plan segment being streamed: "start" before the first, "idle" between plans."""
+        return self._segment
+
     # ------------------------------------------------------------ protocol
     def connect(self) -> None:
         """Connect (the simulation is always there)."""

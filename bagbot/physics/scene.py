@@ -49,6 +49,9 @@ LABEL_RGBA = "0.5 1 0 1"  # OpenCV hue 45, as perception.render draws labels
 CUBE_RGBA = "0.9 0 0 1"
 ARM_RGBA = "0.12 0.12 0.14 1"  # dark grey: neither bag nor label nor cube
 
+#: Sliding friction of the table top.
+TABLE_FRICTION = 0.6
+
 #: Collision bits (MuJoCo collides a pair when contype & conaffinity match either way).
 WORLD_BIT, ROBOT_BIT, CLOTH_BIT, TABLE_BIT, VERTEX_BIT = "1", "2", "4", "8", "16"
 WORLD_HITS = "7"  # the cube: everything but the cloth's vertex spheres
@@ -256,7 +259,7 @@ def build_xml(
         # with vertex spheres the table stops meeting the flex's triangles
         contype=TABLE_BIT if settings.vertex_table_contact else WORLD_BIT,
         conaffinity=TABLE_HITS if settings.vertex_table_contact else WORLD_HITS,
-        friction="0.6 0.005 0.0001",
+        friction=f"{TABLE_FRICTION:g} 0.005 0.0001",
     )
     cube = ET.SubElement(
         worldbody, "body", name="cube", pos=_fmt((0.55, -0.33, t + 0.025))
@@ -274,6 +277,21 @@ def build_xml(
         rgba=CUBE_RGBA,
         contype=WORLD_BIT,
         conaffinity=WORLD_HITS,
+    )
+    # the cube meets the table with torsional and rolling friction too: with
+    # condim 3 (elliptic cones, impratio 10) a cube landing on a corner spun up
+    # to 18 rad/s and hopped for 2 s; with 6 it comes to rest at once. Only this
+    # pair: the cube on the cloth keeps condim 3 (docs/physics-world.md)
+    contact = ET.SubElement(root, "contact")
+    ET.SubElement(contact, "exclude", body1="world", body2="cube")
+    mu = max(settings.cube_friction, TABLE_FRICTION)
+    ET.SubElement(
+        contact,
+        "pair",
+        geom1="table",
+        geom2="cube",
+        condim="6",
+        friction=f"{mu:g} {mu:g} 0.005 0.0001 0.0001",
     )
     worldbody.append(camera_xml(camera))
     # the set-up hand: a kinematic body that re-arranges the cloth between

@@ -8,8 +8,14 @@ Measured on the cloth and the cube in metres, by the rules of Eq. 1:
 * the opening: the area of the hull of the labels whose side faces up,
   against A_oth;
 * the object in the opening: the cube's centre inside that hull;
+* the mouth's gap, beside them (the state does not use it): the table-plane
+  area between the two panels' rims, the polygon of the top rim from one
+  side seam to the other and the bottom rim back. The labels' hull is what a
+  camera measures, and labels of one panel alone lying in an arc give it an
+  area; the gap is nil when the rims lie together, wherever they were moved;
 * carried: no cloth vertex within 3 cm of the table; success when the cube
-  left the table with it.
+  left the table with it: more than 3 cm up, above the carried cloth's
+  footprint and within its height (a cube flung off the table is not carried).
 """
 
 from __future__ import annotations
@@ -37,6 +43,7 @@ class Truth:
     opening_area_m2: float
     cube_in_opening: bool
     carried: bool
+    mouth_gap_m2: float = 0.0
 
     def to_dict(self) -> dict[str, object]:
         """JSON-ready fields."""
@@ -44,6 +51,7 @@ class Truth:
             "state": self.state.label,
             "bag_area_m2": round(self.bag_area_m2, 5),
             "opening_area_m2": round(self.opening_area_m2, 6),
+            "mouth_gap_m2": round(self.mouth_gap_m2, 6),
             "cube_in_opening": self.cube_in_opening,
             "carried": self.carried,
         }
@@ -89,6 +97,20 @@ def covered_area_m2(
     return float(covered.sum() * RASTER_M**2)
 
 
+def mouth_gap_m2(
+    points_m: NDArray[np.float64],
+    mouth_top: NDArray[np.int64],
+    mouth_bottom: NDArray[np.int64],
+) -> float:
+    """Table-plane area between the rims, m^2: top rim out, bottom rim back (shoelace).
+
+    The rims' end vertices are the side seams, which both panels share.
+    """
+    ring = np.concatenate([mouth_top, mouth_bottom[::-1][1:-1]])
+    x, y = points_m[ring, 0], points_m[ring, 1]
+    return float(abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))) / 2)
+
+
 def _inside(point: NDArray[np.float64], hull_points: NDArray[np.float64]) -> bool:
     from matplotlib.path import Path as MplPath
     from scipy.spatial import ConvexHull, QhullError
@@ -111,8 +133,12 @@ def true_state(sim: CellSim, profile: BagProfile, table_z_m: float) -> Truth:
     carried = bool(np.all(p[:, 2] > table_z_m + 0.03))
     if carried:
         cube_up = bool(cube[2] > table_z_m + 0.03)
-        state = TaskState.SUCCESS if cube_up else TaskState.FAILURE
+        with_bag = _inside(cube[:2], p[:, :2]) and bool(
+            p[:, 2].min() - 0.03 <= cube[2] <= p[:, 2].max() + 0.03
+        )
+        state = TaskState.SUCCESS if cube_up and with_bag else TaskState.FAILURE
         return Truth(state, 0.0, 0.0, False, True)
+    gap = mouth_gap_m2(p, mesh.mouth_top, mesh.mouth_bottom)
     area = covered_area_m2(p, mesh.triangles)
     up = face_normals_z(p, mesh.label_faces) > 0.0
     labels = p[mesh.labels[up], :2]
@@ -126,4 +152,4 @@ def true_state(sim: CellSim, profile: BagProfile, table_z_m: float) -> Truth:
         state = TaskState.OBJECT_IN_OPENING
     else:
         state = TaskState.OPENED
-    return Truth(state, area, opening, in_opening, False)
+    return Truth(state, area, opening, in_opening, False, gap)
