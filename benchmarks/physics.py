@@ -49,6 +49,7 @@ import numpy as np  # noqa: E402
 from bagbot.config import RunConfig  # noqa: E402
 from bagbot.physics.world import PhysicsWorld  # noqa: E402
 from bagbot.training import Trainer  # noqa: E402
+from plugins.errors import BagbotError  # noqa: E402
 
 SLEEP_BIT = int(mujoco.mjtEnableBit.mjENBL_SLEEP)
 
@@ -174,7 +175,11 @@ def main() -> int:
         help="a run config whose [physics] table builds the world (default: the defaults)",
     )
     args = parser.parse_args()
-    base = RunConfig.load(args.config) if args.config is not None else RunConfig()
+    try:
+        base = RunConfig.load(args.config) if args.config is not None else RunConfig()
+    except BagbotError as exc:
+        print(f"benchmarks/physics.py: {exc}", file=sys.stderr)
+        return 2
     if hasattr(os, "sched_setaffinity"):
         core = args.core if args.core is not None else max(os.sched_getaffinity(0))
         os.sched_setaffinity(0, {core})

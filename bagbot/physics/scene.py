@@ -51,6 +51,9 @@ ARM_RGBA = "0.12 0.12 0.14 1"  # dark grey: neither bag nor label nor cube
 
 #: Sliding friction of the table top.
 TABLE_FRICTION = 0.6
+#: Torsional and rolling friction of the cube on the table, m (a 5 cm face
+#: resists spinning with about mu N x 1.9 cm; a face resists rolling until it tips).
+CUBE_SPIN_M, CUBE_ROLL_M = 0.02, 0.001
 
 #: Collision bits (MuJoCo collides a pair when contype & conaffinity match either way).
 WORLD_BIT, ROBOT_BIT, CLOTH_BIT, TABLE_BIT, VERTEX_BIT = "1", "2", "4", "8", "16"
@@ -278,10 +281,11 @@ def build_xml(
         contype=WORLD_BIT,
         conaffinity=WORLD_HITS,
     )
-    # the cube meets the table with torsional and rolling friction too: with
-    # condim 3 (elliptic cones, impratio 10) a cube landing on a corner spun up
-    # to 18 rad/s and hopped for 2 s; with 6 it comes to rest at once. Only this
-    # pair: the cube on the cloth keeps condim 3 (docs/physics-world.md)
+    # the cube meets the table with torsional (2 cm) and rolling (1 mm) friction
+    # too: with condim 3 (elliptic cones, impratio 10) a cube landing on an edge
+    # or a corner spun up to 23 rad/s and hopped for 2 s (23 of 52 drops); with
+    # these every drop is at rest within 1 s. Only this pair: the cube on the
+    # cloth keeps condim 3 (docs/physics-world.md)
     contact = ET.SubElement(root, "contact")
     ET.SubElement(contact, "exclude", body1="world", body2="cube")
     mu = max(settings.cube_friction, TABLE_FRICTION)
@@ -291,7 +295,7 @@ def build_xml(
         geom1="table",
         geom2="cube",
         condim="6",
-        friction=f"{mu:g} {mu:g} 0.005 0.0001 0.0001",
+        friction=f"{mu:g} {mu:g} {CUBE_SPIN_M:g} {CUBE_ROLL_M:g} {CUBE_ROLL_M:g}",
     )
     worldbody.append(camera_xml(camera))
     # the set-up hand: a kinematic body that re-arranges the cloth between

@@ -141,3 +141,36 @@ def test_two_hundred_random_certified_plans_touch_no_table(
         worst = max(worst, result.max_tracking_error_rad)
         assert driver.last_contacts == [], [c.to_dict() for c in driver.last_contacts]
     assert worst < 0.05
+
+
+@pytest.fixture(scope="module")
+def cube_sim() -> CellSim:
+    from motion.cell import Cell
+
+    return CellSim(Cell(), default_camera())
+
+
+@pytest.mark.parametrize("axis", [(1.0, 0.3, 0.0), (1.0, 1.0, 0.5)])
+@pytest.mark.parametrize("tilt_rad", [0.15, 0.35, 0.65, 1.15])
+def test_a_cube_dropped_on_an_edge_comes_to_rest(
+    cube_sim: CellSim, axis: tuple[float, float, float], tilt_rad: float
+) -> None:
+    """A tilted cube dropped 3.5 cm onto the table is at rest on a face within 1 s (no spin-up)."""
+    import mujoco
+
+    sim = cube_sim
+    m, d = sim.model, sim.data
+    sim.reset()
+    quat = np.zeros(4)
+    mujoco.mju_axisAngle2Quat(quat, np.array(axis), tilt_rad)
+    adr = m.jnt_qposadr[m.body_jntadr[sim.cube_body]]
+    sim.set_cube((0.55, -0.33, sim.cell.table_z_m + 0.06))
+    d.qpos[adr + 3 : adr + 7] = quat
+    sim.forward()
+    dof = m.jnt_dofadr[m.body_jntadr[sim.cube_body]]
+    sim.step(sim.steps_for(1.0))
+    speed = float(np.linalg.norm(d.qvel[dof : dof + 6]))
+    # with the cube-table pair at condim 3 (or 6 with 1e-4 m rolling friction)
+    # some of these drops still spun at 5-23 rad/s here
+    assert speed < 0.05, speed
+    assert abs(sim.cube_position()[2] - (sim.cell.table_z_m + 0.025)) < 0.002

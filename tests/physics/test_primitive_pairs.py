@@ -254,7 +254,8 @@ def place_in_mouth(
     reason="PICK never holds the 5 cm cube here: PICK is a free move, so its floor "
     "(table margin 3.2 cm + fingertip radius 1.55 cm + slack 0.5 cm) puts the fingertip "
     "spheres' centres 2.5 mm above the cube's top; the squeeze rides over its top edges "
-    "(flat pads inside the spheres squirted it out: 8 of 8 tries) and the cube stays on "
+    "(flat pads inside the spheres, a parallel closing, a 40 N squeeze and a 2 cm table "
+    "margin each failed to hold it too) and the cube stays on "
     "the table (docs/physics-world.md, 'What each pair is for')",
 )
 def test_pick_place_into_the_open_mouth_leaves_the_cube_inside(
@@ -284,8 +285,9 @@ def close_rim(
 @pytest.mark.xfail(
     raises=AssertionError,
     strict=False,
-    reason="not shown by this physics: 1 of 6 tries (seeds 100-105) carried the cube, in "
-    "the other five it stayed on the table as the bag rose (s5). The 1 of 2 counted "
+    reason="not shown by this physics: 0 of 6 tries (seeds 100-105) carried the cube: in "
+    "five the bag rose and the cube fell out of the mouth, s5 (seed 100, filmed: lifted "
+    "18 cm with the mouth, then out); in one the CLOSE welded nothing. The 1 of 2 counted "
     "before was a cube flung off the table by a contact instability, since fixed "
     "(docs/physics-world.md)",
 )
