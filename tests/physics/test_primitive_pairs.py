@@ -213,8 +213,9 @@ def scratch_rim(both_layers: bool) -> Chooser:
     raises=AssertionError,
     strict=False,
     reason="not shown by this physics: at 6 tries per arm (seeds 100-105) the top-layer "
-    "pinch opened the mouth 4/6 and the both-layers pinch 4/6; the weld takes both rims "
-    "and dragging them lifts the bottom panel's labels into view (docs/physics-world.md)",
+    "pinch opened the mouth 4/6 and the both-layers pinch 4/6 (the first two seeds, the "
+    "slow pass's 2 tries, give 1/2 against 0/2, so it may xpass there); two rims dragged "
+    "together part as well, rim gaps 37-138 cm2 against 1-152 (docs/physics-world.md)",
 )
 def test_scratch_drag_of_the_top_layer_opens_the_mouth_and_of_both_layers_not(
     loop: Loop, capsys: pytest.CaptureFixture[str]
