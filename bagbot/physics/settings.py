@@ -49,12 +49,7 @@ BOUNDS: dict[str, tuple[float, float, bool]] = {
     "sleep_tolerance": (0.0, 1.0, False),
 }
 #: The switches (true / false).
-SWITCHES = (
-    "self_collision",
-    "cloth_self_friction",
-    "vertex_table_contact",
-    "sleep",
-)
+SWITCHES = ("self_collision", "cloth_self_friction", "vertex_table_contact", "sleep")
 #: MuJoCo's constraint solvers the world may use (PGS does not take the cloth).
 SOLVERS = ("cg", "newton")
 #: MuJoCo's integrators the world may use: bending elasticity needs "discrete".
