@@ -49,8 +49,6 @@ LABEL_RGBA = "0.5 1 0 1"  # OpenCV hue 45, as perception.render draws labels
 CUBE_RGBA = "0.9 0 0 1"
 ARM_RGBA = "0.12 0.12 0.14 1"  # dark grey: neither bag nor label nor cube
 
-#: Sliding friction of the table top.
-TABLE_FRICTION = 0.6
 #: Torsional and rolling friction of the cube on the table, m (a 5 cm face
 #: resists spinning with about mu N x 1.9 cm; a face resists rolling until it tips).
 CUBE_SPIN_M, CUBE_ROLL_M = 0.02, 0.001
@@ -262,7 +260,10 @@ def build_xml(
         # with vertex spheres the table stops meeting the flex's triangles
         contype=TABLE_BIT if settings.vertex_table_contact else WORLD_BIT,
         conaffinity=TABLE_HITS if settings.vertex_table_contact else WORLD_HITS,
-        friction=f"{TABLE_FRICTION:g} 0.005 0.0001",
+        # the table's friction decides its contacts (the cloth's above all):
+        # cloth slides on the table top more easily than on cloth
+        friction=f"{settings.table_friction:g} 0.005 0.0001",
+        priority="1",
     )
     cube = ET.SubElement(
         worldbody, "body", name="cube", pos=_fmt((0.55, -0.33, t + 0.025))
@@ -288,7 +289,7 @@ def build_xml(
     # cloth keeps condim 3 (docs/physics-world.md)
     contact = ET.SubElement(root, "contact")
     ET.SubElement(contact, "exclude", body1="world", body2="cube")
-    mu = max(settings.cube_friction, TABLE_FRICTION)
+    mu = settings.cube_friction
     ET.SubElement(
         contact,
         "pair",

@@ -37,6 +37,7 @@ BOUNDS: dict[str, tuple[float, float, bool]] = {
     "bag_mass_kg": (0.001, 5.0, False),
     "cloth_radius_m": (0.0005, 0.02, False),
     "cloth_friction": (0.0, 10.0, False),
+    "table_friction": (0.0, 10.0, False),
     "edge_damping": (0.0, 100.0, False),
     "bend_young_pa": (0.0, 1e10, False),
     "bend_thickness_m": (1e-5, 0.01, False),
@@ -71,12 +72,19 @@ class PhysicsSettings(Section):
         finger_force_n: Squeeze force limit of each finger, N.
         finger_friction: Sliding friction of the fingertips.
         gripper_move_s: Time the world gives the fingers to open or close, s.
-        cube_size_m, cube_mass_kg, cube_friction: The object.
+        cube_size_m, cube_mass_kg, cube_friction: The object (its friction is
+            also its contact pair's with the table).
         bag_width_m, bag_length_m, bag_opening_m: The flat bag (Bag 1 of Table 5).
         bag_grid: Vertices across the width and along the length of each panel.
         bag_mass_kg: Mass of the whole bag.
         cloth_radius_m: Collision radius (half the thickness) of the cloth.
-        cloth_friction: Sliding friction of the cloth.
+        cloth_friction: Sliding friction of the cloth (on cloth, the cube and the
+            fingertips take the larger of theirs and this).
+        table_friction: Sliding friction of the table top. It decides every contact
+            of the table but the cube's (MuJoCo's geom priority): cloth slides on
+            it at 0.3 (a laminate top) and grips cloth at ``cloth_friction``, so a
+            pinch of both layers drags the bag as one and a pinch of the top
+            layer slides it over the bottom one (docs/physics-world.md).
         edge_damping: Damping of the edge constraints (``implicitfast`` only:
             MuJoCo's discrete integrator takes no edge damping).
         bend_young_pa, bend_thickness_m: The cloth's bending elasticity (MuJoCo's
@@ -93,8 +101,8 @@ class PhysicsSettings(Section):
         vertex_table_contact: The table meets the cloth through one sphere per
             vertex instead of the flex's triangles (about 130 table contacts for the
             flat bag instead of 453; faster when awake, docs/physics-world.md
-            "Speed"). Off by default: with it, the primitive-pair tests' GRASP+LIFT
-            and SCRATCH+DRAG comparisons no longer came out at 2 tries.
+            "Speed"). Off by default: with it the top-layer SCRATCH+DRAG opened the
+            mouth 3 of 6 times against 6 of 6 without (missing the rim twice).
         weld_pool: Most cloth vertices one grasp holds.
         weld_reach_m: A vertex is held when it touches a fingertip, or lies within
             this of the fingertips' centre and between their heights.
@@ -132,6 +140,7 @@ class PhysicsSettings(Section):
     bag_mass_kg: float = 0.06
     cloth_radius_m: float = 0.004
     cloth_friction: float = 0.8
+    table_friction: float = 0.3
     edge_damping: float = 0.05
     bend_young_pa: float = 0.0
     bend_thickness_m: float = 0.001

@@ -8,7 +8,9 @@ import pytest
 pytest.importorskip("mujoco", reason="the [physics] extra (mujoco) is not installed")
 
 from bagbot.physics.driver import PhysicsDriver
+from bagbot.physics.settings import PhysicsSettings
 from bagbot.physics.sim import CellSim
+from motion.cell import Cell
 from motion.errors import PlanNotCheckedError
 from motion.plan import Plan, Segment
 from motion.planner import Planner
@@ -145,8 +147,6 @@ def test_two_hundred_random_certified_plans_touch_no_table(
 
 @pytest.fixture(scope="module")
 def cube_sim() -> CellSim:
-    from motion.cell import Cell
-
     return CellSim(Cell(), default_camera())
 
 
@@ -174,3 +174,28 @@ def test_a_cube_dropped_on_an_edge_comes_to_rest(
     # some of these drops still spun at 5-23 rad/s here
     assert speed < 0.05, speed
     assert abs(sim.cube_position()[2] - (sim.cell.table_z_m + 0.025)) < 0.002
+
+
+@pytest.mark.parametrize("table_mu", [0.3, 0.5])
+def test_the_table_decides_the_cloths_friction_on_it_and_cloth_keeps_its_own(
+    table_mu: float,
+) -> None:
+    """Cloth on the table slides at table_friction, cloth on cloth and the cube at their own."""
+    settings = PhysicsSettings(table_friction=table_mu)
+    sim = CellSim(Cell(), default_camera(), settings)
+    sim.step(5)
+    d, table, flex = sim.data, sim.geoms.table, sim.flex_id
+    on_table, on_cloth, cube = [], [], []
+    for i in range(d.ncon):
+        c = d.contact[i]
+        mu = float(c.friction[0])
+        if table in c.geom and flex in c.flex:
+            on_table.append(mu)
+        elif c.flex[0] == flex and c.flex[1] == flex:
+            on_cloth.append(mu)
+        elif set(c.geom) == {table, sim.geoms.cube}:
+            cube.append(mu)
+    assert on_table and on_cloth and cube, (len(on_table), len(on_cloth), len(cube))
+    assert np.allclose(on_table, table_mu)
+    assert np.allclose(on_cloth, settings.cloth_friction)
+    assert np.allclose(cube, settings.cube_friction)
