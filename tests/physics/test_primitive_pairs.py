@@ -142,8 +142,10 @@ def fold_middle(world: PhysicsWorld) -> list[tuple[float, float]]:
     raises=AssertionError,
     strict=False,
     reason="not shown by this physics: at 6 tries per arm (seeds 100-105) the seam corner "
-    "gave A_bag > A_th 0/6 and the fold 1/6 (with bending stiffness 1/4 and 2/5): a "
-    "released bag heaps where it hung wherever it was held (docs/physics-world.md)",
+    "gave A_bag > A_th 2/6 and the fold 1/6, from 0.10 m 2/6 and 2/6, and the folded "
+    "stack's centre 3/6: a limp bag released in the air lands above A_th about a third "
+    "of the time wherever it was held (the first two seeds, the slow pass's 2 tries, "
+    "give 1/2 against 0/2, so it may xpass there; docs/physics-world.md)",
 )
 def test_grasp_lift_at_a_seam_corner_unfolds_more_often_than_at_the_fold(
     loop: Loop, capsys: pytest.CaptureFixture[str]
@@ -209,14 +211,6 @@ def scratch_rim(both_layers: bool) -> Chooser:
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    raises=AssertionError,
-    strict=False,
-    reason="not shown by this physics: at 6 tries per arm (seeds 100-105) the top-layer "
-    "pinch opened the mouth 4/6 and the both-layers pinch 4/6 (the first two seeds, the "
-    "slow pass's 2 tries, give 1/2 against 0/2, so it may xpass there); two rims dragged "
-    "together part as well, rim gaps 37-138 cm2 against 1-152 (docs/physics-world.md)",
-)
 def test_scratch_drag_of_the_top_layer_opens_the_mouth_and_of_both_layers_not(
     loop: Loop, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -286,11 +280,10 @@ def close_rim(
 @pytest.mark.xfail(
     raises=AssertionError,
     strict=False,
-    reason="not shown by this physics: 0 of 6 tries (seeds 100-105) carried the cube: in "
-    "five the bag rose and the cube fell out of the mouth, s5 (seed 100, filmed: lifted "
-    "18 cm with the mouth, then out); in one the CLOSE welded nothing. The 1 of 2 counted "
-    "before was a cube flung off the table by a contact instability, since fixed "
-    "(docs/physics-world.md)",
+    reason="not shown by this physics: 0 of 6 tries (seeds 100-105) carried the cube: "
+    "four times the bag rose and the cube slid out of the flat mouth (s5), twice part of "
+    "the bag stayed on the table (s0); closing at a raised end of the top rim did no "
+    "better, 0 of 6 (docs/physics-world.md)",
 )
 def test_close_carry_lifts_the_bag_with_the_cube_off_the_table(
     loop: Loop, capsys: pytest.CaptureFixture[str]
