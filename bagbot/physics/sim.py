@@ -252,6 +252,16 @@ class CellSim:
             int(ROBOT_HITS) if on else FINGER_HITS_WELDED
         )
 
+    def cube_in_hand(self) -> bool:
+        """Whether a fingertip, a finger or the palm touches the cube now (the last step's contacts)."""
+        d, g = self.data, self.geoms
+        hand = g.fingertips | g.finger | g.palm
+        for k in range(d.ncon):
+            a, b = int(d.contact.geom1[k]), int(d.contact.geom2[k])
+            if (a == g.cube and b in hand) or (b == g.cube and a in hand):
+                return True
+        return False
+
     def cube_position(self) -> NDArray[np.float64]:
         """(3,) cube centre, base frame, metres."""
         return self.data.xpos[self.cube_body].copy()

@@ -15,7 +15,9 @@ Measured on the cloth and the cube in metres, by the rules of Eq. 1:
   area; the gap is nil when the rims lie together, wherever they were moved;
 * carried: no cloth vertex within 3 cm of the table; success when the cube
   left the table with it: more than 3 cm up, above the carried cloth's
-  footprint and within its height (a cube flung off the table is not carried).
+  footprint and within its height (a cube flung off the table is not carried),
+  and not touched by the hand (a CLOSE beside the cube may pinch the cube
+  itself with a fold of cloth: the hand carries it then, not the bag).
 """
 
 from __future__ import annotations
@@ -44,6 +46,7 @@ class Truth:
     cube_in_opening: bool
     carried: bool
     mouth_gap_m2: float = 0.0
+    cube_in_hand: bool = False
 
     def to_dict(self) -> dict[str, object]:
         """JSON-ready fields."""
@@ -54,6 +57,7 @@ class Truth:
             "mouth_gap_m2": round(self.mouth_gap_m2, 6),
             "cube_in_opening": self.cube_in_opening,
             "carried": self.carried,
+            "cube_in_hand": self.cube_in_hand,
         }
 
 
@@ -136,8 +140,10 @@ def true_state(sim: CellSim, profile: BagProfile, table_z_m: float) -> Truth:
         with_bag = _inside(cube[:2], p[:, :2]) and bool(
             p[:, 2].min() - 0.03 <= cube[2] <= p[:, 2].max() + 0.03
         )
-        state = TaskState.SUCCESS if cube_up and with_bag else TaskState.FAILURE
-        return Truth(state, 0.0, 0.0, False, True)
+        in_hand = sim.cube_in_hand()
+        bagged = cube_up and with_bag and not in_hand
+        state = TaskState.SUCCESS if bagged else TaskState.FAILURE
+        return Truth(state, 0.0, 0.0, False, True, cube_in_hand=in_hand)
     gap = mouth_gap_m2(p, mesh.mouth_top, mesh.mouth_bottom)
     area = covered_area_m2(p, mesh.triangles)
     up = face_normals_z(p, mesh.label_faces) > 0.0

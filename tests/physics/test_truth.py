@@ -72,3 +72,37 @@ def test_a_cube_flung_off_the_table_is_not_carried() -> None:
     assert true_state(sim, profile, table).state is TaskState.FAILURE
     sim.set_cube((0.55, 0.0, table + 0.025))  # left on the table
     assert true_state(sim, profile, table).state is TaskState.FAILURE
+
+
+def test_a_cube_the_fingers_hold_is_not_bagged() -> None:
+    """The lifted bag around a cube that touches a fingertip: the hand carries it, a failure."""
+    pytest.importorskip(
+        "mujoco", reason="the [physics] extra (mujoco) is not installed"
+    )
+    from bagbot.physics.settings import PhysicsSettings
+    from bagbot.physics.sim import CellSim
+    from bagbot.physics.truth import true_state
+    from motion.cell import Cell
+    from motion.model import RobotModel
+    from perception.geometry import default_camera
+    from perception.profiles import load_profile
+    from plugins.states import TaskState
+
+    cell = Cell()
+    sim = CellSim(cell, default_camera(), PhysicsSettings())
+    assert sim.bag is not None
+    sim.set_arm(RobotModel.load(cell).home_q)
+    tip = sim.data.geom_xpos[min(sim.geoms.fingertips)].copy()
+    # the bag lifted to the fingertip's height, centred under it (its centre at x 0.55 m)
+    shift = (tip[0] - 0.55, tip[1], tip[2] - 0.02)
+    sim.set_bag_offsets(np.tile(shift, (len(sim.bag.points_m), 1)))
+    profile, table = load_profile("bag1"), cell.table_z_m
+    half = sim.settings.cube_size_m / 2
+    sim.set_cube((tip[0], tip[1] + 0.12, tip[2]))  # with the bag, clear of the hand
+    sim.step()
+    truth = true_state(sim, profile, table)
+    assert truth.state is TaskState.SUCCESS and not truth.cube_in_hand, truth.to_dict()
+    sim.set_cube((tip[0], tip[1], tip[2] + half))  # resting on the fingertip
+    sim.step()
+    truth = true_state(sim, profile, table)
+    assert truth.cube_in_hand and truth.state is TaskState.FAILURE, truth.to_dict()
