@@ -41,6 +41,7 @@ BOUNDS: dict[str, tuple[float, float, bool]] = {
     "edge_damping": (0.0, 100.0, False),
     "bend_young_pa": (0.0, 1e10, False),
     "bend_thickness_m": (1e-5, 0.01, False),
+    "air_drag": (0.0, 10.0, False),
     "weld_pool": (1, 64, True),
     "weld_reach_m": (0.0, 0.1, False),
     "settle_s": (0.0, 10.0, False),
@@ -91,6 +92,11 @@ class PhysicsSettings(Section):
             ``elastic2d="bend"``), a Young's modulus, Pa, over an elastic
             thickness, m; bending rigidity E t^3 / 12. 0: no bending stiffness
             (a limp cloth). Needs ``integrator = "discrete"``.
+        air_drag: Drag coefficient of the cloth in still air (1.2 kg/m^3): each
+            triangle is pushed against its velocity along its normal with
+            ``0.5 rho air_drag area v_n |v_n|`` (a sheet falls flat-side
+            slower than edge-on). 0: no air (MuJoCo's own fluid model acts on
+            bodies' inertia boxes, which a cloth vertex has none of).
         integrator: MuJoCo's integrator, "implicitfast" or "discrete" (4.0's,
             which integrates flex elasticity; implicitfast no longer does).
         self_collision: Cloth-cloth contacts (the two panels and a fold).
@@ -144,6 +150,7 @@ class PhysicsSettings(Section):
     edge_damping: float = 0.05
     bend_young_pa: float = 0.0
     bend_thickness_m: float = 0.001
+    air_drag: float = 0.0
     integrator: str = "implicitfast"
     self_collision: bool = True
     cloth_self_friction: bool = True

@@ -30,6 +30,11 @@ LABEL_RADIUS_M = 0.01
 ARM_GROUP = 3
 #: Geom group of the cloth's vertex spheres (never drawn: the flex is the cloth).
 VERTEX_GROUP = 4
+#: Density of still air, kg/m^3 (the cloth's drag, :attr:`PhysicsSettings.air_drag`).
+AIR_DENSITY_KG_M3 = 1.2
+#: Vertices slower than this, m/s, take no drag: MuJoCo keeps a body with an applied
+#: force awake, and at 1 cm/s the drag is 1e-5 of a vertex's weight.
+DRAG_MIN_SPEED_M_S = 0.01
 
 
 @dataclass(frozen=True)
@@ -149,6 +154,12 @@ class CellSim:
             )
             first = m.body("bag_0")
             self.bag_qpos0 = int(m.jnt_qposadr[first.jntadr[0]])
+            self.bag_dof0 = int(m.jnt_dofadr[first.jntadr[0]])
+            # (V, T) a third of each triangle's force to each of its corners
+            tri = self.bag.triangles
+            self._corner_share = np.zeros((len(self.bag.points_m), len(tri)))
+            for corner in range(3):
+                self._corner_share[tri[:, corner], np.arange(len(tri))] += 1.0 / 3.0
             self.flex_id = 0  # the only flex
             self.label_geoms = np.array(
                 [m.geom(f"label_{int(i)}").id for i in self.bag.labels]
@@ -196,8 +207,11 @@ class CellSim:
 
     # ------------------------------------------------------------ time
     def step(self, n: int = 1) -> None:
-        """Advance ``n`` physics steps."""
+        """Advance ``n`` physics steps (the cloth's air drag set before each)."""
+        drag = self.bag is not None and self.settings.air_drag > 0.0
         for _ in range(int(n)):
+            if drag:
+                self._air_drag()
             self.mujoco.mj_step(self.model, self.data)
         self.steps += int(n)
         self.time_s = float(self.data.time)
@@ -205,6 +219,37 @@ class CellSim:
     def steps_for(self, seconds: float) -> int:
         """Physics steps covering ``seconds`` of simulated time (at least 1)."""
         return max(1, round(seconds / self.model.opt.timestep))
+
+    def _air_drag(self) -> None:
+        """Put the cloth's air drag into ``qfrc_applied`` for the next step.
+
+        Per triangle ``F = -0.5 rho C_d A v_n |v_n| n`` (``v_n`` its mean
+        vertex velocity along its unit normal ``n``), a third on each corner.
+        With the cross product ``c`` of two edges (``|c| = 2 A``) that is
+        ``-0.25 rho C_d (v.c)|v.c| c / |c|^2``. The velocities are the last
+        step's: the lag is one 2 ms step against drag's time constant of
+        about 0.1 s at 3 m/s.
+        """
+        mesh = self.bag
+        assert mesh is not None
+        d = self.data
+        a = self.bag_dof0
+        n = 3 * len(self.bag_bodies)
+        v = d.qvel[a : a + n].reshape(-1, 3)
+        moving = np.einsum("ij,ij->i", v, v) > DRAG_MIN_SPEED_M_S**2
+        if not moving.any():  # at rest (or asleep): no drag, nothing kept awake
+            d.qfrc_applied[a : a + n] = 0.0
+            return
+        p = d.xpos[self.bag_bodies]
+        tri = mesh.triangles
+        c = np.cross(p[tri[:, 1]] - p[tri[:, 0]], p[tri[:, 2]] - p[tri[:, 0]])
+        vc = np.einsum("ij,ij->i", v[tri].mean(axis=1), c)
+        c2 = np.maximum(np.einsum("ij,ij->i", c, c), 1e-18)
+        k = -0.25 * AIR_DENSITY_KG_M3 * self.settings.air_drag
+        f = (k * vc * np.abs(vc) / c2)[:, None] * c  # (T, 3) N
+        force = self._corner_share @ f
+        force[~moving] = 0.0
+        d.qfrc_applied[a : a + n] = force.ravel()
 
     # ------------------------------------------------------------ bag
     def bag_positions(self) -> NDArray[np.float64]:
