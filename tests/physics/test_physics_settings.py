@@ -65,6 +65,8 @@ def test_no_physics_section_gives_the_defaults() -> None:
         ("solver", "pgs", "one of cg, newton"),
         ("integrator", "euler", "one of implicitfast, discrete"),
         ("bend_young_pa", -1.0, "[0, 1e+10]"),
+        ("air_drag", -0.5, "[0, 10]"),
+        ("air_drag", float("inf"), "a finite number"),
         ("bag_opening_m", 0.5, "wider than the bag"),
     ],
 )
