@@ -261,7 +261,9 @@ def build_xml(
         contype=TABLE_BIT if settings.vertex_table_contact else WORLD_BIT,
         conaffinity=TABLE_HITS if settings.vertex_table_contact else WORLD_HITS,
         # the table's friction decides its contacts (the cloth's above all):
-        # cloth slides on the table top more easily than on cloth
+        # cloth slides on the table top more easily than on cloth. The priority
+        # also gives those contacts the table's default solref (0.02 s, not the
+        # mixed 0.015) and the fingertips its friction (docs/physics-world.md)
         friction=f"{settings.table_friction:g} 0.005 0.0001",
         priority="1",
     )

@@ -41,7 +41,9 @@ BOUNDS: dict[str, tuple[float, float, bool]] = {
     "edge_damping": (0.0, 100.0, False),
     "bend_young_pa": (0.0, 1e10, False),
     "bend_thickness_m": (1e-5, 0.01, False),
-    "air_drag": (0.0, 10.0, False),
+    # applied explicitly: at 3 a vertex's drag time constant at 3 m/s is about
+    # 23 ms, still twice the longest timestep_s
+    "air_drag": (0.0, 3.0, False),
     "weld_pool": (1, 64, True),
     "weld_reach_m": (0.0, 0.1, False),
     "settle_s": (0.0, 10.0, False),

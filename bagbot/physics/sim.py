@@ -33,7 +33,7 @@ VERTEX_GROUP = 4
 #: Density of still air, kg/m^3 (the cloth's drag, :attr:`PhysicsSettings.air_drag`).
 AIR_DENSITY_KG_M3 = 1.2
 #: Vertices slower than this, m/s, take no drag: MuJoCo keeps a body with an applied
-#: force awake, and at 1 cm/s the drag is 1e-5 of a vertex's weight.
+#: force awake, and at 1 cm/s the drag is 2.4e-5 of a vertex's weight at ``air_drag`` 1.
 DRAG_MIN_SPEED_M_S = 0.01
 
 
@@ -226,9 +226,12 @@ class CellSim:
         Per triangle ``F = -0.5 rho C_d A v_n |v_n| n`` (``v_n`` its mean
         vertex velocity along its unit normal ``n``), a third on each corner.
         With the cross product ``c`` of two edges (``|c| = 2 A``) that is
-        ``-0.25 rho C_d (v.c)|v.c| c / |c|^2``. The velocities are the last
-        step's: the lag is one 2 ms step against drag's time constant of
-        about 0.1 s at 3 m/s.
+        ``-0.25 rho C_d (v.c)|v.c| c / |c|^2``. The velocities are current;
+        the normals and areas come from the positions of the step before (one
+        2 ms step, against drag's time constant of about 70 ms per vertex at
+        3 m/s). A vertex slower than :data:`DRAG_MIN_SPEED_M_S` takes no share
+        of its triangles' force, so a triangle with a resting corner is braked
+        by two thirds of the formula.
         """
         mesh = self.bag
         assert mesh is not None
@@ -298,9 +301,9 @@ class CellSim:
         )
 
     def cube_in_hand(self) -> bool:
-        """Whether a fingertip, a finger or the palm touches the cube now (the last step's contacts)."""
+        """Whether the arm or gripper (links, palm, fingers) touches the cube (the last step's contacts)."""
         d, g = self.data, self.geoms
-        hand = g.fingertips | g.finger | g.palm
+        hand = g.fingertips | g.finger | g.palm | g.arm
         for k in range(d.ncon):
             a, b = int(d.contact.geom1[k]), int(d.contact.geom2[k])
             if (a == g.cube and b in hand) or (b == g.cube and a in hand):

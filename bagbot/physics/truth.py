@@ -16,8 +16,9 @@ Measured on the cloth and the cube in metres, by the rules of Eq. 1:
 * carried: no cloth vertex within 3 cm of the table; success when the cube
   left the table with it: more than 3 cm up, above the carried cloth's
   footprint and within its height (a cube flung off the table is not carried),
-  and not touched by the hand (a CLOSE beside the cube may pinch the cube
-  itself with a fold of cloth: the hand carries it then, not the bag).
+  and not touched by the arm or gripper (a CLOSE beside the cube may pinch
+  the cube itself: the hand carries it then, not the bag). A cube squeezed
+  through a layer of cloth touches only cloth and is not told apart.
 """
 
 from __future__ import annotations
@@ -135,12 +136,12 @@ def true_state(sim: CellSim, profile: BagProfile, table_z_m: float) -> Truth:
     p = sim.bag_positions()
     cube = sim.cube_position()
     carried = bool(np.all(p[:, 2] > table_z_m + 0.03))
+    in_hand = sim.cube_in_hand()
     if carried:
         cube_up = bool(cube[2] > table_z_m + 0.03)
         with_bag = _inside(cube[:2], p[:, :2]) and bool(
             p[:, 2].min() - 0.03 <= cube[2] <= p[:, 2].max() + 0.03
         )
-        in_hand = sim.cube_in_hand()
         bagged = cube_up and with_bag and not in_hand
         state = TaskState.SUCCESS if bagged else TaskState.FAILURE
         return Truth(state, 0.0, 0.0, False, True, cube_in_hand=in_hand)
@@ -158,4 +159,4 @@ def true_state(sim: CellSim, profile: BagProfile, table_z_m: float) -> Truth:
         state = TaskState.OBJECT_IN_OPENING
     else:
         state = TaskState.OPENED
-    return Truth(state, area, opening, in_opening, False, gap)
+    return Truth(state, area, opening, in_opening, False, gap, cube_in_hand=in_hand)

@@ -84,7 +84,7 @@ def test_a_bag_at_rest_takes_no_force_and_still_falls_asleep() -> None:
 
 
 def test_a_dropped_bag_falls_slower_with_air_than_without() -> None:
-    """Dropped flat from 0.5 m: free fall without air, near terminal speed with it."""
+    """Dropped flat from 0.5 m: free fall without air, braked below terminal speed with it."""
     speeds = {}
     for cd in (0.0, 0.8):
         sim = flat_bag(cd, lift_m=0.5)
@@ -101,8 +101,14 @@ def test_a_dropped_bag_falls_slower_with_air_than_without() -> None:
     assert speeds[0.8] < terminal
 
 
-def test_no_drag_leaves_the_applied_forces_alone() -> None:
-    """air_drag = 0 (the default) never writes qfrc_applied."""
-    sim = flat_bag(0.0, lift_m=0.3)
-    sim.step(50)
-    assert not applied(sim).any()
+def test_a_vertex_slower_than_1_cm_s_takes_no_drag_and_the_others_do() -> None:
+    """One vertex nearly at rest in a falling sheet: no force on it, the rest braked."""
+    sim = flat_bag(1.0, planar=True)
+    v = bag_velocity(sim)
+    v[:] = (0.0, 0.0, -2.0)
+    v[7] = (0.0, 0.0, -0.005)
+    sim._air_drag()
+    f = applied(sim)
+    assert not f[7].any()
+    others = np.delete(f, 7, axis=0)
+    assert (others[:, 2] > 0.0).all()

@@ -75,7 +75,7 @@ def test_a_cube_flung_off_the_table_is_not_carried() -> None:
 
 
 def test_a_cube_the_fingers_hold_is_not_bagged() -> None:
-    """The lifted bag around a cube that touches a fingertip: the hand carries it, a failure."""
+    """The lifted bag around a cube against a fingertip: the hand carries it, a failure."""
     pytest.importorskip(
         "mujoco", reason="the [physics] extra (mujoco) is not installed"
     )
@@ -102,7 +102,9 @@ def test_a_cube_the_fingers_hold_is_not_bagged() -> None:
     sim.step()
     truth = true_state(sim, profile, table)
     assert truth.state is TaskState.SUCCESS and not truth.cube_in_hand, truth.to_dict()
-    sim.set_cube((tip[0], tip[1], tip[2] + half))  # resting on the fingertip
+    # against the fingertip's side, at its height: inside the bag's height window
+    tip_r = float(sim.model.geom_size[min(sim.geoms.fingertips), 0])
+    sim.set_cube((tip[0], tip[1] + half + tip_r - 0.002, tip[2]))
     sim.step()
     truth = true_state(sim, profile, table)
     assert truth.cube_in_hand and truth.state is TaskState.FAILURE, truth.to_dict()
