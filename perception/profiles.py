@@ -193,10 +193,7 @@ class BagProfile:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON/TOML-ready dict (areas in m^2)."""
-        out = to_mapping(self)
-        if out["label_count"] is None:
-            del out["label_count"]
-        return out
+        return to_mapping(self)  # an unset label_count is left out
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], source: str = "<dict>") -> BagProfile:

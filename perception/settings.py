@@ -13,7 +13,7 @@ from typing import Any
 
 from perception.opening import OPENING_METHODS
 from perception.segmentation import SegmentationSettings
-from perception.settings_io import from_mapping, read_toml
+from perception.settings_io import from_mapping, read_toml, to_mapping
 from plugins import layouts
 from plugins.checks import check_table
 from plugins.errors import ConfigError, InvalidValueError
@@ -193,6 +193,14 @@ class PerceptionSettings:
             TaskState.OPENED: (1, self.place_grid * self.place_grid),
             TaskState.OBJECT_IN_OPENING: (self.s3_grid * self.s3_grid, 1),
         }
+
+    def to_dict(self) -> dict[str, Any]:
+        """A table :meth:`from_dict` reads back: tuples as lists, ``segmentation`` nested.
+
+        A None (``segmentation.roi_px``: the whole frame) is left out: TOML has
+        no null, and leaving it out gives the same default back.
+        """
+        return to_mapping(self)
 
     @classmethod
     def from_dict(

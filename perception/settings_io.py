@@ -95,11 +95,21 @@ def from_mapping(cls: type[T], data: Mapping[str, Any], source: str) -> T:
 
 
 def to_mapping(obj: Any) -> dict[str, Any]:
-    """A dataclass as a TOML/JSON-ready dict (tuples become lists)."""
+    """A dataclass as a TOML/JSON-ready dict: tuples become lists, dataclasses tables.
+
+    A field holding None is left out: TOML has no null, and the settings'
+    optional fields default to None, so reading the table back restores it.
+    """
 
     def plain(value: Any) -> Any:
-        if isinstance(value, tuple):
+        if dataclasses.is_dataclass(value) and not isinstance(value, type):
+            return to_mapping(value)
+        if isinstance(value, tuple | list):
             return [plain(v) for v in value]
         return value
 
-    return {f.name: plain(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+    return {
+        f.name: plain(getattr(obj, f.name))
+        for f in dataclasses.fields(obj)
+        if getattr(obj, f.name) is not None
+    }
