@@ -17,6 +17,10 @@ after the dataclasses' fields of :class:`RunConfig`::
     perception_overhead_s = 0.5
     [physics]                   # world = "mujoco" only
     timestep_s = 0.002
+    [perception]                # the perceiver (not its table plane: the world's)
+    carry_height_m = 0.55
+    [perception.segmentation]
+    bag_hsv_lower = [0, 0, 110]
     [real]                      # world = "real" only
     camera = "realsense"
     host = "192.168.1.10"
@@ -28,8 +32,10 @@ Unknown keys and values of the wrong type or range raise
 Each section is owned by the part that uses it: ``[sim]`` by the sim world
 (:mod:`bagbot.sim.settings`), ``[task]`` by the reward (:mod:`bagbot.task`),
 ``[real]`` by the real cell (:mod:`bagbot.real_settings`), ``[physics]`` by the
-physics world (:mod:`bagbot.physics.settings`); the run's own
-``[train]``, ``[eval]`` and ``[timing]`` are defined here. All are
+physics world (:mod:`bagbot.physics.settings`), ``[perception]`` by the
+perceiver (:mod:`bagbot.perception_section`); the run's own
+``[train]``, ``[eval]`` and ``[timing]`` are defined here. All but
+``[perception]`` (the perception wing's own dataclass) are
 :class:`plugins.checks.Section` dataclasses.
 """
 
@@ -40,10 +46,12 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, ClassVar
 
+from bagbot.perception_section import PerceptionSection
 from bagbot.physics.settings import PhysicsSettings
 from bagbot.real_settings import RealSettings
 from bagbot.sim.settings import SimSettings
 from bagbot.task import TaskSettings
+from perception.settings import PerceptionSettings
 from plugins.checks import Section, check_choice, check_number, read_document
 from plugins.errors import ConfigError
 
@@ -183,9 +191,14 @@ class RunConfig:
     timing: TimingSettings = dataclasses.field(default_factory=TimingSettings)
     real: RealSettings = dataclasses.field(default_factory=RealSettings)
     physics: PhysicsSettings = dataclasses.field(default_factory=PhysicsSettings)
+    perception: PerceptionSettings = dataclasses.field(
+        default_factory=PerceptionSettings
+    )
     format_version: int = RUN_FORMAT_VERSION
 
-    SECTIONS: ClassVar[tuple[tuple[str, type[Section]], ...]] = (
+    SECTIONS: ClassVar[
+        tuple[tuple[str, type[Section] | type[PerceptionSection]], ...]
+    ] = (
         ("sim", SimSettings),
         ("task", TaskSettings),
         ("train", TrainSettings),
@@ -193,6 +206,7 @@ class RunConfig:
         ("timing", TimingSettings),
         ("real", RealSettings),
         ("physics", PhysicsSettings),
+        ("perception", PerceptionSection),
     )
 
     def __post_init__(self) -> None:
@@ -251,8 +265,13 @@ class RunConfig:
             "format_version": self.format_version,
             "world": self.world,
         }
-        for name, _ in self.SECTIONS:
-            out[name] = getattr(self, name).to_dict()
+        for name, section in self.SECTIONS:
+            value = getattr(self, name)
+            out[name] = (
+                PerceptionSection.to_dict(value)
+                if section is PerceptionSection
+                else value.to_dict()
+            )
         return out
 
     def to_toml(self) -> str:

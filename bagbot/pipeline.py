@@ -12,7 +12,7 @@ from __future__ import annotations
 import logging
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -131,12 +131,11 @@ class Loop:
         """The perception pipeline for the world's bag profile and camera."""
         if self._perceiver is None:
             from perception.pipeline import Perceiver
-            from perception.settings import PerceptionSettings
 
-            # the world's table plane: lift and carry heights, and the areas'
-            # camera-to-table distance, are measured from it
+            # the run's [perception] on the world's table plane: lift and carry
+            # heights, and the areas' camera-to-table distance, are measured from it
             self._perceiver = Perceiver(
-                PerceptionSettings(table_z_m=self.table_z_m()),
+                replace(self.config.perception, table_z_m=self.table_z_m()),
                 self.world.profile,
                 self.world.camera,
             )

@@ -1,0 +1,150 @@
+"""The run config's [perception]: training and evaluation perceive with it, bad values are named."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import tomllib
+from pathlib import Path
+
+import pytest
+
+from bagbot.cli.main import main
+from bagbot.config import RunConfig
+from bagbot.pipeline import Loop
+from bagbot.sim.world import SimWorld
+from motion.cell import Cell
+from perception.profiles import load_profile
+from perception.segmentation import SegmentationSettings
+from perception.settings import PerceptionSettings
+from plugins.errors import ConfigError
+from plugins.states import TaskState
+
+TABLE = {
+    "carry_height_m": 0.55,
+    "zeta": 4,
+    "segmentation": {"bag_hsv_lower": [0, 0, 110], "roi_px": [10, 20, 600, 440]},
+}
+
+
+class _CellWorld:
+    """What the loop's perceiver reads of a real world: its cell's table, profile and camera."""
+
+    name = "real"
+
+    def __init__(self, table_z_m: float) -> None:
+        box_lo = (0.25, -0.45, max(0.0, table_z_m))
+        self.cell = dataclasses.replace(
+            Cell(), table_z_m=table_z_m, workspace_min_m=box_lo
+        )
+        self.profile = load_profile("bag1")
+        self.camera = None
+
+
+def test_the_runs_perception_table_reaches_the_perceiver_on_the_worlds_table() -> None:
+    """[perception] values are the perceiver's; the table plane stays the world's."""
+    config = RunConfig.from_mapping({"perception": TABLE}, "run.toml")
+    settings = Loop(config, _CellWorld(0.04)).perceiver.settings
+    assert settings.carry_height_m == 0.55
+    assert settings.zeta == 4
+    assert settings.segmentation.bag_hsv_lower == (0, 0, 110)
+    assert settings.segmentation.roi_px == (10, 20, 600, 440)
+    assert settings.table_z_m == 0.04
+
+
+def test_no_perception_table_gives_the_defaults() -> None:
+    """A config without [perception] perceives with the one dataclass's defaults."""
+    assert RunConfig.from_mapping({}).perception == PerceptionSettings()
+
+
+def test_the_perception_table_round_trips_through_config_toml() -> None:
+    """config.toml of a run directory holds [perception] and reads back equal."""
+    config = RunConfig.from_mapping({"perception": TABLE}, "run.toml")
+    text = config.to_toml()
+    assert "[perception.segmentation]" in text
+    assert "table_z_m" not in text.split("[perception]")[1]
+    assert RunConfig.from_mapping(tomllib.loads(text), "again") == config
+    assert RunConfig.from_mapping(RunConfig().to_dict()) == RunConfig()
+
+
+def test_an_unset_roi_is_left_out_of_the_table_and_comes_back_unset() -> None:
+    """TOML has no null: roi_px None is left out, and reading back gives None again."""
+    table = PerceptionSettings().to_dict()
+    assert "roi_px" not in table["segmentation"]
+    assert PerceptionSettings.from_dict(table).segmentation.roi_px is None
+    assert SegmentationSettings(roi_px=(1, 2, 3, 4)) != SegmentationSettings()
+
+
+def test_a_training_run_perceives_with_its_perception_table(tmp_path: Path) -> None:
+    """`bagbot train --config` with [perception] zeta = 4: s0 offers 16 grasp points, recorded."""
+    path = tmp_path / "run.toml"
+    path.write_text('[perception]\nzeta = 4\n[sim]\nobserver = "perception"\n')
+    run = tmp_path / "run"
+    args = ["train", "--config", str(path), "--run-dir", str(run)]
+    code = main([*args, "--steps-per-state", "1", "--planning", "skip", "--seed", "1"])
+    assert code == 0
+    first = json.loads((run / "steps.jsonl").read_text().splitlines()[0])
+    assert first["observation"]["state"] == "s0"
+    assert first["observation"]["n_primary"] == 16
+    recorded = RunConfig.load(run / "config.toml")
+    assert recorded.perception.zeta == 4
+
+
+@pytest.mark.parametrize(
+    ("toml", "key", "expected"),
+    [
+        ("[perception]\ncarry_height_m = nan\n", "perception.carry_height_m", "finite"),
+        ("[perception]\ntable_z_m = 0.1\n", "perception.table_z_m", "the world's"),
+        ("[perception]\nzeta = 0\n", "perception.zeta", "zeta"),
+        ("[perception]\nzeta_x = 3\n", "perception.zeta_x", "known: "),
+        (
+            "[perception.segmentation]\nopen_kernel_px = -1\n",
+            "perception.segmentation.open_kernel_px",
+            ">= 0",
+        ),
+        (
+            '[perception]\nopening_method = "guess"\n',
+            "perception.opening_method",
+            "polygon",
+        ),
+    ],
+)
+def test_a_bad_perception_value_is_named_in_one_line(
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    toml: str,
+    key: str,
+    expected: str,
+) -> None:
+    """A bad [perception] value: one line naming perception.<key>, exit code 2, no run directory."""
+    path = tmp_path / "run.toml"
+    path.write_text(toml)
+    with pytest.raises(ConfigError) as err:
+        RunConfig.load(path)
+    assert err.value.key == key and expected in err.value.reason
+    code = main(["train", "--config", str(path), "--run-dir", str(tmp_path / "r")])
+    out = capsys.readouterr().err
+    assert code == 2
+    assert key in out and "Traceback" not in out
+    assert len(out.strip().splitlines()) == 1
+    assert not (tmp_path / "r").exists()
+
+
+def test_the_carry_pose_follows_the_perception_table() -> None:
+    """carry_height_m of [perception] sets the perceived s3 carry pose's height over the table."""
+    world = SimWorld(seed=3)
+    for height in (0.40, 0.55):
+        config = RunConfig.from_mapping(
+            {
+                "perception": {"carry_height_m": height},
+                "sim": {"observer": "perception"},
+            }
+        )
+        loop = Loop(config, world)
+        world.reset(seed=3, start_step=4)
+        obs = loop.observe()
+        assert obs.state is TaskState.OBJECT_IN_OPENING
+        (carry,) = obs.complementary_points
+        assert carry.position_m is not None
+        assert math.isclose(carry.position_m[2], world.table_z_m + height)
