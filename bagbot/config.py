@@ -46,7 +46,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, ClassVar
 
-from bagbot.perception_section import PerceptionSection
+from bagbot.perception_section import TABLE_PLANE, PerceptionSection
 from bagbot.physics.settings import PhysicsSettings
 from bagbot.real_settings import RealSettings
 from bagbot.sim.settings import SimSettings
@@ -214,6 +214,9 @@ class RunConfig:
             raise ConfigError(
                 "config", f"{self.world!r} is not a world name", key="world"
             )
+        if self.perception.table_z_m != PerceptionSettings().table_z_m:
+            # it would not survive config.toml: the world's table plane is used
+            raise ConfigError("config", TABLE_PLANE, key="perception.table_z_m")
 
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any], source: str = "config") -> RunConfig:
@@ -254,8 +257,9 @@ class RunConfig:
             if name == "world":
                 data["world"] = changes
                 continue
-            data.setdefault(name, {}).update(
-                {k: v for k, v in dict(changes).items() if v is not None}
+            _merge(
+                data.setdefault(name, {}),
+                {k: v for k, v in dict(changes).items() if v is not None},
             )
         return RunConfig.from_mapping(data, "overrides")
 
@@ -295,6 +299,15 @@ class RunConfig:
                 for k, v in value.items():
                     lines.append(f"{k} = {_toml(v)}")
         return "\n".join(lines) + "\n"
+
+
+def _merge(into: dict[str, Any], changes: Mapping[str, Any]) -> None:
+    """Update ``into`` with ``changes``, nested tables key by key (not replaced whole)."""
+    for key, value in changes.items():
+        if isinstance(value, Mapping) and isinstance(into.get(key), dict):
+            _merge(into[key], value)
+        else:
+            into[key] = value
 
 
 def _toml(value: Any) -> str:

@@ -273,6 +273,7 @@ def run_paper(
         "attempts": base.eval.attempts,
         "planning": base.sim.planning,
         "observer": base.sim.observer,
+        "perception": base.to_dict()["perception"],
         "executor": executor.name,
         "wall_s": time.perf_counter() - t0,
     }

@@ -11,6 +11,7 @@ measures, or the world's own), so ``table_z_m`` is refused here.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping
 from typing import Any
 
@@ -18,6 +19,15 @@ from perception.settings import PerceptionSettings
 from plugins.errors import ConfigError
 
 SECTION = "perception"
+#: Why ``table_z_m`` is not a key of the run config's ``[perception]``.
+TABLE_PLANE = (
+    "the table plane is the world's, not a perception setting (the real "
+    "cell's table_z_m, measured by bagbot calibrate --table)"
+)
+#: The keys ``[perception]`` takes: the settings' fields but the table plane.
+ACCEPTED = frozenset(f.name for f in dataclasses.fields(PerceptionSettings)) - {
+    "table_z_m"
+}
 
 
 class PerceptionSection:
@@ -31,19 +41,27 @@ class PerceptionSection:
     ) -> PerceptionSettings:
         """The settings of ``data`` (defaults for the keys it leaves out)."""
         if not isinstance(data, Mapping):
-            raise ConfigError(source, f"[{SECTION}] must be a table, got {data!r}")
-        if "table_z_m" in data:
             raise ConfigError(
-                source,
-                "the table plane is the world's, not a perception setting (the real "
-                "cell's table_z_m, measured by bagbot calibrate --table)",
-                key=f"{SECTION}.table_z_m",
+                source, f"[{SECTION}] must be a table, got {data!r}", key=SECTION
             )
+        if "table_z_m" in data:
+            raise ConfigError(source, TABLE_PLANE, key=f"{SECTION}.table_z_m")
+        accepted = sorted(ACCEPTED)
+        for key in data:
+            if key not in ACCEPTED:
+                raise ConfigError(
+                    source,
+                    f"unknown key in [{SECTION}]; accepted: {', '.join(accepted)}",
+                    key=f"{SECTION}.{key}",
+                )
         try:
             return PerceptionSettings.from_dict(dict(data), source)
         except ConfigError as exc:
             nested = exc.source.endswith("[segmentation]")
-            inner = f"segmentation.{exc.key}" if nested and exc.key else exc.key
+            if nested:
+                inner = "segmentation" + (f".{exc.key}" if exc.key else "")
+            else:
+                inner = exc.key or ""
             key = f"{SECTION}.{inner}" if inner else SECTION
             raise ConfigError(source, exc.reason, key=key) from None
 

@@ -20,6 +20,7 @@ import numpy as np
 from bagbot.config import RunConfig
 from bagbot.world import ModelWorld, World
 from motion.errors import MotionError
+from perception.settings import PerceptionSettings
 from plugins.actions import Action
 from plugins.errors import BagbotError
 from plugins.observation import Observation
@@ -118,6 +119,11 @@ class Loop:
         # [sim] observer and planning apply to a world whose bag is a model
         self.sim = isinstance(world, ModelWorld)
         self.observer = config.sim.observer if self.sim else "perception"
+        if self.observer == "oracle" and config.perception != PerceptionSettings():
+            log.warning(
+                '[sim] observer = "oracle" reads the sim world\'s ground truth and '
+                "no frame: the run's [perception] table is not used"
+            )
         self.planning = config.sim.planning if self.sim else "full"
         self._perceiver: Perceiver | None = None
         self._planner: Planner | _PrimitiveGeometry | None = None

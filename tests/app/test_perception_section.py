@@ -16,7 +16,6 @@ from bagbot.pipeline import Loop
 from bagbot.sim.world import SimWorld
 from motion.cell import Cell
 from perception.profiles import load_profile
-from perception.segmentation import SegmentationSettings
 from perception.settings import PerceptionSettings
 from plugins.errors import ConfigError
 from plugins.states import TaskState
@@ -53,18 +52,26 @@ def test_the_runs_perception_table_reaches_the_perceiver_on_the_worlds_table() -
     assert settings.table_z_m == 0.04
 
 
-def test_no_perception_table_gives_the_defaults() -> None:
-    """A config without [perception] perceives with the one dataclass's defaults."""
-    assert RunConfig.from_mapping({}).perception == PerceptionSettings()
+def test_a_run_directory_from_before_perception_resumes_on_the_defaults(
+    tmp_path: Path,
+) -> None:
+    """A config.toml written without [perception] reads back with the perceiver's defaults."""
+    text = RunConfig().to_toml()
+    old = text.split("[perception]")[0]
+    path = tmp_path / "config.toml"
+    path.write_text(old)
+    assert RunConfig.load(path).perception == PerceptionSettings()
+    assert RunConfig.load(path).to_dict() == RunConfig().to_dict()
 
 
 def test_the_perception_table_round_trips_through_config_toml() -> None:
     """config.toml of a run directory holds [perception] and reads back equal."""
     config = RunConfig.from_mapping({"perception": TABLE}, "run.toml")
     text = config.to_toml()
-    assert "[perception.segmentation]" in text
-    assert "table_z_m" not in text.split("[perception]")[1]
-    assert RunConfig.from_mapping(tomllib.loads(text), "again") == config
+    parsed = tomllib.loads(text)
+    assert parsed["perception"]["segmentation"]["roi_px"] == [10, 20, 600, 440]
+    assert "table_z_m" not in parsed["perception"]
+    assert RunConfig.from_mapping(parsed, "again") == config
     assert RunConfig.from_mapping(RunConfig().to_dict()) == RunConfig()
 
 
@@ -73,7 +80,39 @@ def test_an_unset_roi_is_left_out_of_the_table_and_comes_back_unset() -> None:
     table = PerceptionSettings().to_dict()
     assert "roi_px" not in table["segmentation"]
     assert PerceptionSettings.from_dict(table).segmentation.roi_px is None
-    assert SegmentationSettings(roi_px=(1, 2, 3, 4)) != SegmentationSettings()
+
+
+def test_replace_changes_one_segmentation_key_and_keeps_the_others() -> None:
+    """RunConfig.replace merges [perception.segmentation] key by key."""
+    config = RunConfig.from_mapping({"perception": TABLE}, "run.toml")
+    changed = config.replace(perception={"segmentation": {"close_kernel_px": 7}})
+    seg = changed.perception.segmentation
+    assert seg.close_kernel_px == 7
+    assert seg.roi_px == (10, 20, 600, 440)
+    assert seg.bag_hsv_lower == (0, 0, 110)
+
+
+def test_a_table_plane_in_a_built_config_is_refused() -> None:
+    """RunConfig(perception=...(table_z_m=...)) is refused: config.toml would not keep it."""
+    with pytest.raises(ConfigError) as err:
+        RunConfig(perception=PerceptionSettings(table_z_m=0.2))
+    assert err.value.key == "perception.table_z_m"
+
+
+def test_the_oracle_observer_says_it_does_not_use_the_perception_table(
+    caplog: pytest.LogCaptureFixture,
+) -> None:
+    """Observer = "oracle" with a [perception] table: one warning that it is not used."""
+    config = RunConfig.from_mapping(
+        {"perception": {"zeta": 4}, "sim": {"observer": "oracle"}}
+    )
+    with caplog.at_level("WARNING", logger="bagbot.pipeline"):
+        Loop(config, SimWorld(seed=0))
+    assert any("[perception] table is not used" in r.message for r in caplog.records)
+    caplog.clear()
+    with caplog.at_level("WARNING", logger="bagbot.pipeline"):
+        Loop(RunConfig.from_mapping({"sim": {"observer": "oracle"}}), SimWorld(seed=0))
+    assert not caplog.records
 
 
 def test_a_training_run_perceives_with_its_perception_table(tmp_path: Path) -> None:
@@ -96,8 +135,9 @@ def test_a_training_run_perceives_with_its_perception_table(tmp_path: Path) -> N
     [
         ("[perception]\ncarry_height_m = nan\n", "perception.carry_height_m", "finite"),
         ("[perception]\ntable_z_m = 0.1\n", "perception.table_z_m", "the world's"),
-        ("[perception]\nzeta = 0\n", "perception.zeta", "zeta"),
-        ("[perception]\nzeta_x = 3\n", "perception.zeta_x", "known: "),
+        ("[perception]\nzeta = 0\n", "perception.zeta", ">= 1"),
+        ("[perception]\nzeta_x = 3\n", "perception.zeta_x", "accepted: area_units"),
+        ("[perception]\nsegmentation = 3\n", "perception.segmentation", "a table"),
         (
             "[perception.segmentation]\nopen_kernel_px = -1\n",
             "perception.segmentation.open_kernel_px",
