@@ -2,20 +2,22 @@
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import math
+import sys
 import tomllib
 from pathlib import Path
 
 import pytest
 
+sys.path.insert(0, str(Path(__file__).parent))
+
+from cell_world import CellWorld
+
 from bagbot.cli.main import main
 from bagbot.config import RunConfig
 from bagbot.pipeline import Loop
 from bagbot.sim.world import SimWorld
-from motion.cell import Cell
-from perception.profiles import load_profile
 from perception.settings import PerceptionSettings
 from plugins.errors import ConfigError
 from plugins.states import TaskState
@@ -27,24 +29,10 @@ TABLE = {
 }
 
 
-class _CellWorld:
-    """What the loop's perceiver reads of a real world: its cell's table, profile and camera."""
-
-    name = "real"
-
-    def __init__(self, table_z_m: float) -> None:
-        box_lo = (0.25, -0.45, max(0.0, table_z_m))
-        self.cell = dataclasses.replace(
-            Cell(), table_z_m=table_z_m, workspace_min_m=box_lo
-        )
-        self.profile = load_profile("bag1")
-        self.camera = None
-
-
 def test_the_runs_perception_table_reaches_the_perceiver_on_the_worlds_table() -> None:
     """[perception] values are the perceiver's; the table plane stays the world's."""
     config = RunConfig.from_mapping({"perception": TABLE}, "run.toml")
-    settings = Loop(config, _CellWorld(0.04)).perceiver.settings
+    settings = Loop(config, CellWorld(0.04)).perceiver.settings
     assert settings.carry_height_m == 0.55
     assert settings.zeta == 4
     assert settings.segmentation.bag_hsv_lower == (0, 0, 110)
