@@ -16,6 +16,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from perception.settings import PerceptionSettings
+from plugins.checks import check_keys
 from plugins.errors import ConfigError
 
 SECTION = "perception"
@@ -46,14 +47,7 @@ class PerceptionSection:
             )
         if "table_z_m" in data:
             raise ConfigError(source, TABLE_PLANE, key=f"{SECTION}.table_z_m")
-        accepted = sorted(ACCEPTED)
-        for key in data:
-            if key not in ACCEPTED:
-                raise ConfigError(
-                    source,
-                    f"unknown key in [{SECTION}]; accepted: {', '.join(accepted)}",
-                    key=f"{SECTION}.{key}",
-                )
+        check_keys(source, SECTION, data, sorted(ACCEPTED))
         try:
             return PerceptionSettings.from_dict(dict(data), source)
         except ConfigError as exc:

@@ -216,6 +216,19 @@ def check_choice(source: str, key: str, value: Any, choices: tuple[str, ...]) ->
         )
 
 
+def check_keys(
+    source: str, section: str, data: Mapping[str, Any], accepted: Sequence[str]
+) -> None:
+    """Raise ConfigError naming ``section.key`` for the first key of ``data`` not accepted."""
+    for key in data:
+        if key not in accepted:
+            raise ConfigError(
+                source,
+                f"unknown key in [{section}]; accepted: {', '.join(accepted)}",
+                key=f"{section}.{key}",
+            )
+
+
 class Section:
     """Shared TOML/dict plumbing of the settings dataclasses."""
 
@@ -226,14 +239,8 @@ class Section:
         """Build from a mapping; unknown keys are a ConfigError."""
         if not isinstance(data, Mapping):
             raise ConfigError(source, f"[{cls.SECTION}] must be a table")
-        names = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
-        for key in data:
-            if key not in names:
-                raise ConfigError(
-                    source,
-                    f"unknown key in [{cls.SECTION}]; accepted: {', '.join(names)}",
-                    key=f"{cls.SECTION}.{key}",
-                )
+        names = [f.name for f in dataclasses.fields(cls)]  # type: ignore[arg-type]
+        check_keys(source, cls.SECTION, data, names)
         values = dict(data)
         for key, value in list(values.items()):
             if isinstance(value, list):
