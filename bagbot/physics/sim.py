@@ -303,12 +303,13 @@ class CellSim:
     def cube_in_hand(self) -> bool:
         """Whether the arm or gripper (links, palm, fingers) touches the cube (the last step's contacts)."""
         d, g = self.data, self.geoms
-        hand = g.fingertips | g.finger | g.palm | g.arm
-        for k in range(d.ncon):
-            a, b = int(d.contact.geom1[k]), int(d.contact.geom2[k])
-            if (a == g.cube and b in hand) or (b == g.cube and a in hand):
-                return True
-        return False
+        hand = np.fromiter(g.fingertips | g.finger | g.palm | g.arm, dtype=int)
+        # a folded cloth makes ~1 400 contacts: compare them as arrays
+        g1, g2 = d.contact.geom1[: d.ncon], d.contact.geom2[: d.ncon]
+        with_cube = ((g1 == g.cube) & np.isin(g2, hand)) | (
+            (g2 == g.cube) & np.isin(g1, hand)
+        )
+        return bool(with_cube.any())
 
     def cube_position(self) -> NDArray[np.float64]:
         """(3,) cube centre, base frame, metres."""
