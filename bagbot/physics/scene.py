@@ -8,8 +8,9 @@ collision spheres become sphere geoms, and the model gets:
   actuators per joint), torques clipped to the URDF's effort limits; the arm's
   own gravity compensation (the iiwa's controller has one) as ``gravcomp``;
 * the cell's gripper (``motion/data/grippers.toml``): its palm spheres on the
-  flange, each finger a body on a slide joint toward the tool axis, carrying
-  that finger's spheres, driven by a force-limited position servo (a squeeze,
+  flange, each finger a body on a slide joint toward the tool axis (or along
+  its pad's path to a ``_closed`` posture, the 2F-85's), carrying that
+  finger's spheres, driven by a force-limited position servo (a squeeze,
   not an over-driven closing, which passes through cloth); friction fingertips;
 * the table (black, top at ``table_z_m``), the 5 cm cube (red), the cloth bag
   (:mod:`bagbot.physics.bag`, white, green labels at the mouth);
@@ -77,30 +78,41 @@ def fingers_of(gripper: str) -> tuple[tuple[Any, ...], tuple[FingerSpec, ...]]:
     """Split the gripper's spheres into the palm and the fingers.
 
     A sphere named ``finger_<k>...`` or ``fingertip_<k>...`` belongs to finger
-    ``k``; spheres ending ``_closed`` describe a closed posture of a pad that
-    the slide joint already moves, and are left out. A finger slides toward the
-    tool axis until its tip sphere touches it.
+    ``k``. A sphere ending ``_closed`` is its pad's closed posture: the finger
+    then slides along the straight line from the open tip sphere to it (the
+    2F-85's linkage lowers its pads 14 mm as they close), and the closed sphere
+    itself is left out (the slide moves the open one there). A finger without
+    one slides toward the tool axis until its tip sphere touches it.
     """
     geometry = gripper_geometry(gripper)
-    palm, groups = [], {}
+    palm, groups, closed = [], {}, {}
     for s in geometry.spheres:
-        if s.name.endswith("_closed"):
-            continue
         m = re.match(r"finger(?:tip)?_([a-z0-9]+)", s.name)
         if m is None:
             palm.append(s)
+        elif s.name.endswith("_closed"):
+            closed[m.group(1)] = s
         else:
             groups.setdefault(m.group(1), []).append(s)
     fingers = []
     for key, spheres in groups.items():
         tip = max(spheres, key=lambda s: s.offset_m[2])
-        xy = np.array(tip.offset_m[:2], dtype=float)
-        norm = float(np.linalg.norm(xy))
-        if norm < 1e-6:
-            raise InvalidValueError("finger", key, "a fingertip off the tool axis")
-        axis = (-xy[0] / norm, -xy[1] / norm, 0.0)
-        travel = max(norm - tip.radius_m * 0.5, 0.005)
-        fingers.append(FingerSpec(key, axis, travel, tuple(spheres)))
+        if key in closed:
+            path = np.subtract(closed[key].offset_m, tip.offset_m, dtype=float)
+            travel = float(np.linalg.norm(path))
+            if travel < 1e-6:
+                raise InvalidValueError(
+                    "finger", key, "a closed pad posture away from the open one"
+                )
+            axis = tuple(float(v) for v in path / travel)
+        else:
+            xy = np.array(tip.offset_m[:2], dtype=float)
+            norm = float(np.linalg.norm(xy))
+            if norm < 1e-6:
+                raise InvalidValueError("finger", key, "a fingertip off the tool axis")
+            axis = (-xy[0] / norm, -xy[1] / norm, 0.0)
+            travel = max(norm - tip.radius_m * 0.5, 0.005)
+        fingers.append(FingerSpec(key, axis, travel, tuple(spheres)))  # type: ignore[arg-type]
     return tuple(palm), tuple(fingers)
 
 

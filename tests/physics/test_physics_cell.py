@@ -199,3 +199,32 @@ def test_the_table_decides_the_cloths_friction_on_it_and_cloth_keeps_its_own(
     assert np.allclose(on_table, table_mu)
     assert np.allclose(on_cloth, settings.cloth_friction)
     assert np.allclose(cube, settings.cube_friction)
+
+
+@pytest.mark.parametrize("gripper", ["3f", "2f85"])
+def test_the_fingers_close_along_the_path_the_plan_check_covers(gripper: str) -> None:
+    """Closed on nothing, each fingertip ends where grippers.toml puts the closed pad (2F-85) or at the tool axis (3F)."""
+    import mujoco
+
+    from motion.grippers import gripper_geometry
+
+    cell = Cell(gripper=gripper)
+    sim = CellSim(cell, default_camera(), with_bag=False)
+    spheres = {s.name: s for s in gripper_geometry(gripper).spheres}
+    sim.set_fingers(0.0)
+    sim.step(sim.steps_for(1.0))
+    assert np.all(sim.finger_closure() > 0.95), sim.finger_closure()
+    flange = mujoco.mj_name2id(sim.model, mujoco.mjtObj.mjOBJ_BODY, "gripper")
+    R, p0 = sim.data.xmat[flange].reshape(3, 3), sim.data.xpos[flange]
+    for g in sim.geoms.fingertips:
+        name = mujoco.mj_id2name(sim.model, mujoco.mjtObj.mjOBJ_GEOM, g)
+        local = R.T @ (sim.data.geom_xpos[g] - p0) - (0.0, 0.0, cell.gripper_mount_m)
+        closed = spheres.get(name.removesuffix("_open") + "_closed")
+        if (
+            name.endswith("_open") and closed is not None
+        ):  # the pad's closed posture, 14 mm lower than open
+            assert np.allclose(local, closed.offset_m, atol=0.002), (name, local)
+        else:  # half a radius short of the axis, at the open depth
+            r = spheres[name].radius_m
+            assert np.hypot(local[0], local[1]) == pytest.approx(r / 2, abs=0.002)
+            assert local[2] == pytest.approx(spheres[name].offset_m[2], abs=0.002)
