@@ -17,6 +17,7 @@ from bagbot.config import RunConfig
 from bagbot.pipeline import EXECUTED, Loop
 from bagbot.run_parts import (
     action_space,
+    check_action_cap,
     make_learner,
     make_world,
     reward_scales,
@@ -64,6 +65,12 @@ class Evaluator:
         seed = config.train.seed + config.eval.seed_offset
         self.world = world if world is not None else make_world(config, seed, plugins)
         self.loop = Loop(config, self.world)
+        check_action_cap(
+            config,
+            self.loop.observer,
+            getattr(learner, "max_actions", None),
+            f"the learner {config.train.learner!r}",
+        )
         self.scales = reward_scales(self.world)
         self.on_attempt = on_attempt
         self.robot_time_s = 0.0

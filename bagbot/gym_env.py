@@ -36,6 +36,7 @@ from bagbot.config import RunConfig
 from bagbot.pipeline import EXECUTED, INFEASIBLE, Loop
 from bagbot.run_parts import (
     action_space,
+    check_action_cap,
     infeasible_reward,
     make_world,
     reward_scales,
@@ -67,6 +68,12 @@ class BaggingEnv(gymnasium.Env):
             else make_world(self.config, self.config.train.seed, plugins)
         )
         self.loop = Loop(self.config, self.world)
+        check_action_cap(
+            self.config,
+            self.loop.observer,
+            encoding.N_ACTIONS,
+            f"the gym environment's Discrete({encoding.N_ACTIONS})",
+        )
         self.scales = reward_scales(self.world)
         self.observation_space = gymnasium.spaces.Box(
             encoding.LOW,

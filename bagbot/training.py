@@ -38,6 +38,7 @@ from bagbot.run_lock import RunLock
 from bagbot.run_parts import (
     Gate,
     action_space,
+    check_action_cap,
     infeasible_reward,
     make_learner,
     make_world,
@@ -109,6 +110,12 @@ class Trainer:
         self.learner = make_learner(config, plugins)
         self.world = make_world(config, config.train.seed, plugins)
         self.loop = Loop(config, self.world)
+        check_action_cap(
+            config,
+            self.loop.observer,
+            getattr(self.learner, "max_actions", None),
+            f"the learner {config.train.learner!r}",
+        )
         self.scales = reward_scales(self.world)
         self.position = Position()
         self.totals = Totals()

@@ -22,6 +22,10 @@ class Learner(Protocol):
     #: Registry name the learner was built under, e.g. "pi-learning".
     name: str
 
+    # Optional (not part of the structural check): ``max_actions: int``, the
+    # most actions a state's space may have (the deep baselines' Discrete(81));
+    # a run whose [perception] grids give more is refused before it starts.
+
     def select(self, state: TaskState, space: ActionSpace) -> int:
         """Choose an action index for training (may explore)."""
         ...

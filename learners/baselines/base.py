@@ -87,6 +87,8 @@ class Sb3Learner:
 
     name: ClassVar[str] = ""
     settings_class: ClassVar[type[BaselineSettings]] = BaselineSettings
+    #: The most actions a space may have: the networks' Discrete(81).
+    max_actions: ClassVar[int] = encoding.N_ACTIONS
     #: Arrays of the model's buffer saved in the state.
     buffer_fields: ClassVar[tuple[str, ...]] = ()
     #: Scalar attributes of the buffer saved in the state.
