@@ -132,16 +132,16 @@ class PerceptionSettings:
             value = getattr(self, name)
             if value < 1 or value % 2 == 0:
                 raise InvalidValueError(name, value, "an odd window size >= 1")
-        if not self.lift_heights_m or min(self.lift_heights_m) <= 0:
-            raise InvalidValueError(
-                "lift_heights_m", self.lift_heights_m, "heights > 0 m"
-            )
         for name in ("drag_depth_fracs", "drag_lateral_fracs", "lift_heights_m"):
             values = getattr(self, name)
             if not values or not all(_finite(v) for v in values):
                 raise InvalidValueError(
                     name, values, "a non-empty list of finite numbers"
                 )
+        if min(self.lift_heights_m) <= 0:
+            raise InvalidValueError(
+                "lift_heights_m", self.lift_heights_m, "heights > 0 m"
+            )
         # (name, low, high, low included): the scalar geometry settings.
         for name, low, high, closed in (
             ("edge_inset_frac", 0.0, 1.0, True),

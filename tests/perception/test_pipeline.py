@@ -408,3 +408,20 @@ def test_any_bag_pose_in_view_keeps_state_and_points_on_the_bag(x, y, yaw, state
     assert ActionSpace.for_observation(obs) == ActionSpace.default(state)
     if state != S.OPENED:
         assert all(_on_bag(scene, p.position_m) for p in obs.primary_points)
+
+
+@pytest.mark.parametrize(
+    ("heights", "expected"),
+    [
+        ((), "a non-empty list of finite numbers"),
+        ((0.1, float("nan")), "a non-empty list of finite numbers"),
+        ((0.1, 0.0), "heights > 0 m"),
+    ],
+)
+def test_bad_lift_heights_say_what_is_expected(heights, expected):
+    """An empty list, a NaN or a height <= 0 each name lift_heights_m and what it needs."""
+    from plugins.errors import InvalidValueError
+
+    with pytest.raises(InvalidValueError, match="lift_heights_m") as err:
+        PerceptionSettings(lift_heights_m=heights)
+    assert expected in str(err.value)
