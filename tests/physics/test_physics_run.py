@@ -1,0 +1,86 @@
+"""A training run on the MuJoCo world end to end: killed, resumed, the same as unbroken, then evaluated.
+
+Issue 14, item 6, and DESIGN.md invariant 4 on the physics world: `bagbot
+train --world mujoco` SIGKILLed after its second record and resumed holds the
+same records and learner as the run left alone (each step starts from the
+set-up of its state, so the physics state needs no checkpoint), and `bagbot
+evaluate` reads the run and prints its table. One step per state: about two
+minutes of CPU for the two runs and a minute for the evaluation.
+"""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("mujoco", reason="the [physics] extra (mujoco) is not installed")
+
+sys.path.insert(0, str(Path(__file__).parent))
+sys.path.insert(0, str(Path(__file__).parents[1] / "app"))
+from gl_check import require_offscreen_gl
+from kill_helpers import assert_same_run, env, train_cmd
+
+from bagbot import training
+from bagbot.cli.main import main
+from bagbot.config import RunConfig
+from bagbot.runlog import LOG_NAME
+
+ARGS = ["--world", "mujoco", "--steps-per-state", "1", "--seed", "3"]
+
+
+def _log_lines(run_dir: Path) -> int:
+    try:
+        return (run_dir / LOG_NAME).read_bytes().count(b"\n")
+    except FileNotFoundError:
+        return 0
+
+
+@pytest.mark.slow
+def test_a_killed_mujoco_run_resumes_to_the_unbroken_one_and_evaluates(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """SIGKILL after the second record, `--resume`: the records and learner of an unbroken run; evaluate prints the table."""
+    require_offscreen_gl()
+    killed = tmp_path / "killed"
+    proc = subprocess.Popen(
+        [*train_cmd(*ARGS), "--run-dir", str(killed)],
+        env=env(),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
+    deadline = time.monotonic() + 600
+    while _log_lines(killed) < 2 and proc.poll() is None:
+        assert time.monotonic() < deadline, "no second record in 600 s"
+        time.sleep(0.05)
+    assert proc.poll() is None, proc.communicate()[1].decode()[-2000:]
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    resumed = subprocess.run(
+        train_cmd("--resume", str(killed)),
+        env=env(),
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
+    assert resumed.returncode == 0, resumed.stderr[-2000:]
+
+    config = RunConfig().replace(
+        world="mujoco", train={"steps_per_state": 1, "seed": 3}
+    )
+    whole = tmp_path / "whole"
+    assert training.train(config, whole).finished()
+    assert_same_run(killed, whole, counted_steps=4)
+    saved = json.loads((killed / "learner.json").read_text())
+    assert saved == json.loads((whole / "learner.json").read_text())
+
+    capsys.readouterr()
+    assert main(["evaluate", str(killed), "--attempts", "1"]) == 0
+    out = capsys.readouterr().out
+    for row in ("step 1", "step 4", "from step 1"):
+        assert row in out, out
