@@ -13,11 +13,11 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from bagbot import task
+from bagbot.action_cap import check_before_world, check_with_world, learner_cap
 from bagbot.config import RunConfig
 from bagbot.pipeline import EXECUTED, Loop
 from bagbot.run_parts import (
     action_space,
-    check_action_cap,
     make_learner,
     make_world,
     reward_scales,
@@ -63,13 +63,12 @@ class Evaluator:
         self.config = config
         self.learner = learner
         seed = config.train.seed + config.eval.seed_offset
+        cap, who = learner_cap(learner), f"the learner {config.train.learner!r}"
+        check_before_world(config, cap, who)
         self.world = world if world is not None else make_world(config, seed, plugins)
         self.loop = Loop(config, self.world)
-        check_action_cap(
-            config,
-            self.loop.observer,
-            getattr(learner, "max_actions", None),
-            f"the learner {config.train.learner!r}",
+        check_with_world(
+            config, self.loop.observer, cap, who, self.world if world is None else None
         )
         self.scales = reward_scales(self.world)
         self.on_attempt = on_attempt

@@ -133,6 +133,18 @@ def unavailable_rows(rows: list[Row], plugins: Any = None) -> dict[str, str]:
     return out
 
 
+def check_row_caps(base: RunConfig, rows: list[Row], plugins: Any = None) -> None:
+    """ConfigError before any row runs if a row's learner caps fewer actions than the grids give."""
+    from bagbot.action_cap import check_before_world, learner_cap
+    from bagbot.registry import default_plugins
+
+    registry = (plugins or default_plugins()).learners
+    for name in dict.fromkeys(r.learner for r in rows):
+        check_before_world(
+            base, learner_cap(registry.get(name)), f"the learner {name!r}"
+        )
+
+
 def _train_eval(
     task: tuple[dict[str, Any], str, int, int, tuple[str, ...]],
 ) -> dict[str, Any]:
@@ -244,6 +256,7 @@ def run_paper(
     rows = rows if rows is not None else paper_rows()
     unavailable = unavailable_rows(rows)
     rows = [r for r in rows if r.label not in unavailable]
+    check_row_caps(base, rows)
     top = (
         max(r.steps_per_state for r in rows if r.learner == "pi-learning")
         if any(r.learner == "pi-learning" for r in rows)

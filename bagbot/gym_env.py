@@ -32,11 +32,11 @@ import gymnasium
 import numpy as np
 
 from bagbot import task
+from bagbot.action_cap import check_before_world, check_with_world
 from bagbot.config import RunConfig
 from bagbot.pipeline import EXECUTED, INFEASIBLE, Loop
 from bagbot.run_parts import (
     action_space,
-    check_action_cap,
     infeasible_reward,
     make_world,
     reward_scales,
@@ -62,17 +62,20 @@ class BaggingEnv(gymnasium.Env):
         """Build the loop on ``world`` (default: the configured world, seeded by the run seed)."""
         super().__init__()
         self.config = config if config is not None else RunConfig()
+        who = f"the gym environment's Discrete({encoding.N_ACTIONS})"
+        check_before_world(self.config, encoding.N_ACTIONS, who)
         self.world = (
             world
             if world is not None
             else make_world(self.config, self.config.train.seed, plugins)
         )
         self.loop = Loop(self.config, self.world)
-        check_action_cap(
+        check_with_world(
             self.config,
             self.loop.observer,
             encoding.N_ACTIONS,
-            f"the gym environment's Discrete({encoding.N_ACTIONS})",
+            who,
+            self.world if world is None else None,
         )
         self.scales = reward_scales(self.world)
         self.observation_space = gymnasium.spaces.Box(

@@ -14,7 +14,6 @@ from bagbot import task
 from bagbot.config import RunConfig
 from bagbot.world import World
 from plugins.actions import ActionSpace
-from plugins.errors import ConfigError
 from plugins.learner import Learner
 from plugins.manager import PluginSet
 from plugins.observation import Observation
@@ -42,42 +41,6 @@ def make_learner(config: RunConfig, plugins: PluginSet | None = None) -> Learner
         kwargs["steps_per_state"] = config.train.steps_per_state
     kwargs.update(config.train.learner_params)
     return plugins.learners.create(config.train.learner, **kwargs)
-
-
-#: The [perception] keys that size each state's action space (primary, complementary).
-SIZE_KEYS: dict[TaskState, tuple[str, ...]] = {
-    TaskState.FOLDED: ("perception.zeta", "perception.lift_heights_m"),
-    TaskState.EXPANDED: (
-        "perception.edge_points",
-        "perception.drag_depth_fracs",
-        "perception.drag_lateral_fracs",
-    ),
-    TaskState.OPENED: ("perception.place_grid",),
-    TaskState.OBJECT_IN_OPENING: ("perception.s3_grid",),
-}
-
-
-def check_action_cap(
-    config: RunConfig, observer: str, max_actions: int | None, who: str
-) -> None:
-    """ConfigError before anything runs if a perceived action space outgrows ``max_actions``.
-
-    ``max_actions`` is what ``who`` (a learner's ``max_actions``, or the gym
-    environment's ``Discrete(81)``) takes per state; None takes any. The
-    sizes are the run's ``[perception]`` grids, which only a world that
-    perceives frames uses (the oracle observer's spaces are the defaults).
-    """
-    if max_actions is None or observer != "perception":
-        return
-    for state, (n_primary, n_complementary) in config.perception.action_sizes().items():
-        if n_primary * n_complementary > max_actions:
-            raise ConfigError(
-                "[perception]",
-                f"{state.label} would have {n_primary} x {n_complementary} = "
-                f"{n_primary * n_complementary} actions, and {who} takes at most "
-                f"{max_actions} a state; set {' / '.join(SIZE_KEYS[state])} smaller",
-                key=SIZE_KEYS[state][0],
-            )
 
 
 def make_world(config: RunConfig, seed: int, plugins: PluginSet | None = None) -> World:

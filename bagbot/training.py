@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from bagbot import task
+from bagbot.action_cap import check_before_world, check_with_world, learner_cap
 from bagbot.checkpoint import save_checkpoint, write_atomic
 from bagbot.config import RunConfig
 from bagbot.interrupts import deferred_interrupt
@@ -38,7 +39,6 @@ from bagbot.run_lock import RunLock
 from bagbot.run_parts import (
     Gate,
     action_space,
-    check_action_cap,
     infeasible_reward,
     make_learner,
     make_world,
@@ -108,14 +108,11 @@ class Trainer:
         self.gate = gate
         self.progress = progress
         self.learner = make_learner(config, plugins)
+        cap, who = learner_cap(self.learner), f"the learner {config.train.learner!r}"
+        check_before_world(config, cap, who)
         self.world = make_world(config, config.train.seed, plugins)
         self.loop = Loop(config, self.world)
-        check_action_cap(
-            config,
-            self.loop.observer,
-            getattr(self.learner, "max_actions", None),
-            f"the learner {config.train.learner!r}",
-        )
+        check_with_world(config, self.loop.observer, cap, who, self.world)
         self.scales = reward_scales(self.world)
         self.position = Position()
         self.totals = Totals()

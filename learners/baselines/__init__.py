@@ -15,6 +15,7 @@ import importlib.util
 from collections.abc import Callable
 from typing import Any
 
+from learners.baselines.encoding import N_ACTIONS
 from learners.baselines.settings import (
     A2cSettings,
     BaselineSettings,
@@ -81,5 +82,7 @@ def factory(name: str) -> Callable[..., Any]:
     make.name = name  # type: ignore[attr-defined]
     make.settings_class = settings_class  # type: ignore[attr-defined]
     make.unavailable = unavailable  # type: ignore[attr-defined]
+    # read before any learner is built (bagbot.action_cap): the networks' Discrete(81)
+    make.max_actions = N_ACTIONS  # type: ignore[attr-defined]
     make.__doc__ = f"Build the {name} learner (needs the [{EXTRA}] extra)."
     return make

@@ -3,36 +3,52 @@
 from __future__ import annotations
 
 import importlib.util
+import sys
 from pathlib import Path
 
 import pytest
 
+from bagbot import training
+from bagbot.action_cap import SIZE_KEYS, check_action_cap
 from bagbot.cli.main import main
 from bagbot.config import RunConfig
-from bagbot.run_parts import SIZE_KEYS, check_action_cap
 from plugins.errors import ConfigError
 from plugins.states import ACTIVE_STATES
 
-#: One [perception] change per state that takes its space past 81 actions.
-TOO_BIG = {
-    "s0": {"zeta": 4},
-    "s1": {"edge_points": 10},
-    "s2": {"place_grid": 10},
-    "s3": {"s3_grid": 10},
-}
+#: (state, one [perception] change that takes its space past 81 actions, its size).
+TOO_BIG = [
+    ("s0", {"zeta": 4}, "16 x 9 = 144"),
+    ("s0", {"lift_heights_m": [0.1 + 0.02 * k for k in range(10)]}, "9 x 10 = 90"),
+    ("s1", {"edge_points": 10}, "10 x 9 = 90"),
+    ("s1", {"drag_depth_fracs": [0.1, 0.2, 0.3, 0.4]}, "9 x 12 = 108"),
+    ("s1", {"drag_lateral_fracs": [-0.2, -0.1, 0.0, 0.1]}, "9 x 12 = 108"),
+    ("s2", {"place_grid": 10}, "1 x 100 = 100"),
+    ("s3", {"s3_grid": 10}, "100 x 1 = 100"),
+]
 
 
-@pytest.mark.parametrize("label", sorted(TOO_BIG))
-def test_each_state_too_big_for_the_cap_is_named_by_its_key(label: str) -> None:
-    """A grid past the cap: ConfigError naming the state, its size, the cap and its key."""
-    config = RunConfig.from_mapping({"perception": TOO_BIG[label]})
+def baselines_missing() -> bool:
+    from learners.baselines import unavailable
+
+    return unavailable() is not None
+
+
+@pytest.mark.parametrize(("label", "change", "size"), TOO_BIG)
+def test_each_state_too_big_for_the_cap_names_the_key_that_grew(
+    label: str, change: dict, size: str
+) -> None:
+    """A grid or list past the cap: ConfigError naming the state, its size, the cap and the changed key."""
+    config = RunConfig.from_mapping({"perception": change})
     with pytest.raises(ConfigError) as err:
         check_action_cap(config, "perception", 81, "the learner 'dqn'")
     state = next(s for s in ACTIVE_STATES if s.label == label)
-    assert err.value.key == SIZE_KEYS[state][0]
-    assert err.value.key.removeprefix("perception.") in TOO_BIG[label]
-    assert f"{label} would have" in err.value.reason
+    (key,) = change
+    assert err.value.key == f"perception.{key}"
+    assert key in SIZE_KEYS[state]
+    assert f"{label} would have {size} actions" in err.value.reason
     assert "at most 81" in err.value.reason
+    verb = "shorten" if isinstance(change[key], list) else "lower"
+    assert f"{verb} perception.{key}" in err.value.reason
 
 
 def test_the_defaults_fit_and_no_cap_or_the_oracle_takes_any() -> None:
@@ -46,14 +62,13 @@ def test_the_defaults_fit_and_no_cap_or_the_oracle_takes_any() -> None:
 
 
 @pytest.mark.skipif(
-    importlib.util.find_spec("stable_baselines3") is None,
-    reason="the deep baselines need the [baselines] extra",
+    baselines_missing(), reason="the deep baselines need the [baselines] extra"
 )
-@pytest.mark.parametrize("command", ["train", "evaluate"])
-def test_a_deep_baseline_on_a_grid_past_81_is_refused_before_a_run_directory(
+@pytest.mark.parametrize("command", ["train", "evaluate", "experiment"])
+def test_a_deep_baseline_on_a_grid_past_81_is_refused_before_it_runs(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], command: str
 ) -> None:
-    """`bagbot train --learner dqn` with zeta = 4: one line, exit 2, no run directory."""
+    """Train, evaluate or an experiment with dqn and zeta = 4: one line naming it, exit 2, nothing written."""
     path = tmp_path / "run.toml"
     path.write_text('[perception]\nzeta = 4\n[sim]\nobserver = "perception"\n')
     run = tmp_path / "r"
@@ -66,6 +81,10 @@ def test_a_deep_baseline_on_a_grid_past_81_is_refused_before_a_run_directory(
         cfg.write_text(text.replace("\nzeta = 3\n", "\nzeta = 4\n"))
         capsys.readouterr()
         code = main(["evaluate", str(run), "--attempts", "1"])
+    elif command == "experiment":  # the refusal comes before pi-learning's row runs
+        argv = ["experiment", "paper", "--config", str(path), "--seeds", "1"]
+        argv += ["--budgets", "1", "--learners", "pi-learning,dqn", "--out", str(run)]
+        code = main(argv)
     else:
         code = main(
             ["train", "--config", str(path), "--learner", "dqn", "--run-dir", str(run)]
@@ -74,7 +93,7 @@ def test_a_deep_baseline_on_a_grid_past_81_is_refused_before_a_run_directory(
     assert code == 2, err
     assert "perception.zeta" in err and "16 x 9 = 144" in err and "'dqn'" in err
     assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
-    if command == "train":
+    if command != "evaluate":
         assert not run.exists()
 
 
@@ -90,3 +109,47 @@ def test_the_gym_environment_refuses_a_grid_past_its_discrete_81() -> None:
     )
     with pytest.raises(ConfigError, match=r"Discrete\(81\)"):
         BaggingEnv(config)
+
+
+class Refuser:
+    """A learner that takes at most 10 actions a state (the oracle's defaults are 81)."""
+
+    name = "refuser"
+    max_actions = 10
+
+
+def test_no_world_is_built_when_the_observer_perceives(monkeypatch) -> None:
+    """[sim] observer = "perception": refused before make_world (a real cell would connect)."""
+    monkeypatch.setattr(training, "make_learner", lambda config, plugins: Refuser())
+
+    def no_world(*args: object, **kwargs: object) -> None:
+        raise AssertionError("a world was built before the refusal")
+
+    monkeypatch.setattr(training, "make_world", no_world)
+    config = RunConfig.from_mapping({"sim": {"observer": "perception"}})
+    with pytest.raises(ConfigError, match="at most 10"):
+        training.Trainer(config)
+
+
+def test_a_world_that_perceives_under_the_oracle_setting_is_closed_on_refusal(
+    monkeypatch,
+) -> None:
+    """[sim] observer = "oracle" on a world without ground truth: refused after building it, and it is closed."""
+    sys.path.insert(0, str(Path(__file__).parent))
+    from cell_world import CellWorld
+
+    closed: list[bool] = []
+
+    class ClosingWorld(CellWorld):
+        def close(self) -> None:
+            closed.append(True)
+
+    def world(*args: object, **kwargs: object) -> CellWorld:
+        return ClosingWorld(0.0)
+
+    monkeypatch.setattr(training, "make_learner", lambda config, plugins: Refuser())
+    monkeypatch.setattr(training, "make_world", world)
+    config = RunConfig.from_mapping({"sim": {"observer": "oracle"}})
+    with pytest.raises(ConfigError, match="at most 10"):
+        training.Trainer(config)
+    assert closed == [True]
