@@ -78,11 +78,13 @@ def fingers_of(gripper: str) -> tuple[tuple[Any, ...], tuple[FingerSpec, ...]]:
     """Split the gripper's spheres into the palm and the fingers.
 
     A sphere named ``finger_<k>...`` or ``fingertip_<k>...`` belongs to finger
-    ``k``. A sphere ending ``_closed`` is its pad's closed posture: the finger
-    then slides along the straight line from the open tip sphere to it (the
-    2F-85's linkage lowers its pads 14 mm as they close), and the closed sphere
-    itself is left out (the slide moves the open one there). A finger without
-    one slides toward the tool axis until its tip sphere touches it.
+    ``k``. A sphere ``<name>_closed`` is the closed posture of the pad
+    ``<name>_open``: its finger then slides along the straight line from one
+    to the other (the 2F-85's linkage lowers its pads 14 mm as they close),
+    and the closed sphere itself is left out (the slide moves the open one
+    there). A finger without one slides toward the tool axis until its tip
+    sphere touches it. A ``_closed`` sphere without its ``_open`` pad, or a
+    second one for a finger, is an InvalidValueError.
     """
     geometry = gripper_geometry(gripper)
     palm, groups, closed = [], {}, {}
@@ -91,28 +93,47 @@ def fingers_of(gripper: str) -> tuple[tuple[Any, ...], tuple[FingerSpec, ...]]:
         if m is None:
             palm.append(s)
         elif s.name.endswith("_closed"):
+            if m.group(1) in closed:
+                raise InvalidValueError(
+                    "closed pad",
+                    s.name,
+                    f"one _closed sphere per finger {m.group(1)!r}",
+                )
             closed[m.group(1)] = s
         else:
             groups.setdefault(m.group(1), []).append(s)
     fingers = []
     for key, spheres in groups.items():
         tip = max(spheres, key=lambda s: s.offset_m[2])
+        axis: tuple[float, float, float]
         if key in closed:
-            path = np.subtract(closed[key].offset_m, tip.offset_m, dtype=float)
+            pad = closed.pop(key)
+            open_name = pad.name.removesuffix("_closed") + "_open"
+            tip = next((s for s in spheres if s.name == open_name), None)
+            if tip is None:
+                raise InvalidValueError(
+                    "closed pad", pad.name, f"a sphere {open_name!r} of the same finger"
+                )
+            path = np.subtract(pad.offset_m, tip.offset_m, dtype=float)
             travel = float(np.linalg.norm(path))
             if travel < 1e-6:
                 raise InvalidValueError(
-                    "finger", key, "a closed pad posture away from the open one"
+                    "closed pad", pad.name, f"a posture away from {open_name!r}"
                 )
-            axis = tuple(float(v) for v in path / travel)
+            ux, uy, uz = (float(v) for v in path / travel)
+            axis = (ux, uy, uz)
         else:
             xy = np.array(tip.offset_m[:2], dtype=float)
             norm = float(np.linalg.norm(xy))
             if norm < 1e-6:
                 raise InvalidValueError("finger", key, "a fingertip off the tool axis")
-            axis = (-xy[0] / norm, -xy[1] / norm, 0.0)
+            axis = (float(-xy[0] / norm), float(-xy[1] / norm), 0.0)
             travel = max(norm - tip.radius_m * 0.5, 0.005)
-        fingers.append(FingerSpec(key, axis, travel, tuple(spheres)))  # type: ignore[arg-type]
+        fingers.append(FingerSpec(key, axis, travel, tuple(spheres)))
+    for pad in closed.values():  # a closed posture of no finger's open pad
+        raise InvalidValueError(
+            "closed pad", pad.name, "an _open sphere of the same finger"
+        )
     return tuple(palm), tuple(fingers)
 
 

@@ -420,8 +420,6 @@ def test_any_bag_pose_in_view_keeps_state_and_points_on_the_bag(x, y, yaw, state
 )
 def test_bad_lift_heights_say_what_is_expected(heights, expected):
     """An empty list, a NaN or a height <= 0 each name lift_heights_m and what it needs."""
-    from plugins.errors import InvalidValueError
-
     with pytest.raises(InvalidValueError, match="lift_heights_m") as err:
         PerceptionSettings(lift_heights_m=heights)
     assert expected in str(err.value)

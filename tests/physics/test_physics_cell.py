@@ -203,7 +203,7 @@ def test_the_table_decides_the_cloths_friction_on_it_and_cloth_keeps_its_own(
 
 @pytest.mark.parametrize("gripper", ["3f", "2f85"])
 def test_the_fingers_close_along_the_path_the_plan_check_covers(gripper: str) -> None:
-    """Closed on nothing, each fingertip ends where grippers.toml puts the closed pad (2F-85) or at the tool axis (3F)."""
+    """Closed on nothing, a 2F-85 pad ends at its closed sphere, a 3F tip half a radius short of the tool axis."""
     import mujoco
 
     from motion.grippers import gripper_geometry
@@ -220,11 +220,50 @@ def test_the_fingers_close_along_the_path_the_plan_check_covers(gripper: str) ->
         name = mujoco.mj_id2name(sim.model, mujoco.mjtObj.mjOBJ_GEOM, g)
         local = R.T @ (sim.data.geom_xpos[g] - p0) - (0.0, 0.0, cell.gripper_mount_m)
         closed = spheres.get(name.removesuffix("_open") + "_closed")
-        if (
-            name.endswith("_open") and closed is not None
-        ):  # the pad's closed posture, 14 mm lower than open
+        # a pad with a closed posture ends there, 14 mm lower than open
+        if name.endswith("_open") and closed is not None:
             assert np.allclose(local, closed.offset_m, atol=0.002), (name, local)
         else:  # half a radius short of the axis, at the open depth
             r = spheres[name].radius_m
             assert np.hypot(local[0], local[1]) == pytest.approx(r / 2, abs=0.002)
             assert local[2] == pytest.approx(spheres[name].offset_m[2], abs=0.002)
+
+
+@pytest.mark.parametrize(
+    ("names", "expected"),
+    [
+        (
+            ("finger_left", "fingertip_left_closed"),
+            "'fingertip_left_open' of the same finger",
+        ),
+        (
+            ("fingertip_left_open", "fingertip_left_closed", "fingertip_left_closed"),
+            "one _closed sphere per finger",
+        ),
+        (
+            ("fingertip_left_open", "fingertip_right_closed"),
+            "an _open sphere of the same finger",
+        ),
+    ],
+)
+def test_a_closed_pad_without_its_open_pad_is_refused(
+    monkeypatch: pytest.MonkeyPatch, names: tuple[str, ...], expected: str
+) -> None:
+    """A _closed sphere pairs with the _open sphere of its name; an orphan or a second one is named."""
+    from types import SimpleNamespace
+
+    from bagbot.physics import scene
+    from plugins.errors import InvalidValueError
+
+    spheres = [
+        SimpleNamespace(
+            name=n, offset_m=(0.0, 0.04 - 0.01 * k, 0.13 + 0.01 * k), radius_m=0.01
+        )
+        for k, n in enumerate(names)
+    ]
+    monkeypatch.setattr(
+        scene, "gripper_geometry", lambda g: SimpleNamespace(spheres=spheres)
+    )
+    with pytest.raises(InvalidValueError, match="closed pad") as err:
+        scene.fingers_of("test")
+    assert expected in str(err.value)

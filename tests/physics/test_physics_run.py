@@ -4,13 +4,12 @@ Issue 14, item 6, and DESIGN.md invariant 4 on the physics world: `bagbot
 train --world mujoco` SIGKILLed after its second record and resumed holds the
 same records and learner as the run left alone (each step starts from the
 set-up of its state, so the physics state needs no checkpoint), and `bagbot
-evaluate` reads the run and prints its table. One step per state: about two
-minutes of CPU for the two runs and a minute for the evaluation.
+evaluate` reads the run and prints its table. One step per state: about 230 s
+of CPU in all (the two runs and a one-attempt evaluation).
 """
 
 from __future__ import annotations
 
-import json
 import signal
 import subprocess
 import sys
@@ -24,9 +23,8 @@ pytest.importorskip("mujoco", reason="the [physics] extra (mujoco) is not instal
 sys.path.insert(0, str(Path(__file__).parent))
 sys.path.insert(0, str(Path(__file__).parents[1] / "app"))
 from gl_check import require_offscreen_gl
-from kill_helpers import assert_same_run, env, train_cmd
+from kill_helpers import assert_same_run, env, reference, train_cmd
 
-from bagbot import training
 from bagbot.cli.main import main
 from bagbot.config import RunConfig
 from bagbot.runlog import LOG_NAME
@@ -48,17 +46,19 @@ def test_a_killed_mujoco_run_resumes_to_the_unbroken_one_and_evaluates(
     """SIGKILL after the second record, `--resume`: the records and learner of an unbroken run; evaluate prints the table."""
     require_offscreen_gl()
     killed = tmp_path / "killed"
-    proc = subprocess.Popen(
-        [*train_cmd(*ARGS), "--run-dir", str(killed)],
-        env=env(),
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-    )
+    err = tmp_path / "first.err"  # a file, not a pipe nobody reads while we poll
+    with err.open("wb") as sink:
+        proc = subprocess.Popen(
+            [*train_cmd(*ARGS), "--run-dir", str(killed)],
+            env=env(),
+            stdout=subprocess.DEVNULL,
+            stderr=sink,
+        )
     deadline = time.monotonic() + 600
     while _log_lines(killed) < 2 and proc.poll() is None:
         assert time.monotonic() < deadline, "no second record in 600 s"
         time.sleep(0.05)
-    assert proc.poll() is None, proc.communicate()[1].decode()[-2000:]
+    assert proc.poll() is None, err.read_text()[-2000:]
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     resumed = subprocess.run(
@@ -73,11 +73,7 @@ def test_a_killed_mujoco_run_resumes_to_the_unbroken_one_and_evaluates(
     config = RunConfig().replace(
         world="mujoco", train={"steps_per_state": 1, "seed": 3}
     )
-    whole = tmp_path / "whole"
-    assert training.train(config, whole).finished()
-    assert_same_run(killed, whole, counted_steps=4)
-    saved = json.loads((killed / "learner.json").read_text())
-    assert saved == json.loads((whole / "learner.json").read_text())
+    assert_same_run(killed, reference(tmp_path, config), counted_steps=4)
 
     capsys.readouterr()
     assert main(["evaluate", str(killed), "--attempts", "1"]) == 0
