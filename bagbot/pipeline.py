@@ -125,6 +125,17 @@ class Loop:
                 "no frame: the run's [perception] table is not used"
             )
         self.planning = config.sim.planning if self.sim else "full"
+        if not self.sim and (config.sim.observer, config.sim.planning) != (
+            "perception",
+            "full",
+        ):
+            log.warning(
+                "[sim] observer = %r and planning = %r apply to the sim world only: "
+                "world %r perceives its frames and plans every action",
+                config.sim.observer,
+                config.sim.planning,
+                getattr(world, "name", type(world).__name__),
+            )
         self._perceiver: Perceiver | None = None
         self._planner: Planner | _PrimitiveGeometry | None = None
         #: The perceived scene of the last observe() (see bagbot.view.track), or None.

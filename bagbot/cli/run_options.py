@@ -265,6 +265,8 @@ def apply_flags(
         raise ConfigError("command line", exc.reason, key=flag) from None
     if config.world != "real":
         refuse_real_flags(args, config.world)
+    if config.world != "sim":
+        refuse_sim_flags(args, config.world)
     return config
 
 
@@ -311,6 +313,25 @@ def refuse_real_flags(args: argparse.Namespace, world: str) -> None:
                 flag,
                 value,
                 f"a flag of --world real only (this run's world is {world!r})",
+            )
+
+
+#: The sim world's flags and the values no other world honours (it perceives and plans in full).
+SIM_ONLY_VALUES = {
+    "planning": ("--planning", "skip", "full"),
+    "observer": ("--observer", "oracle", "perception"),
+}
+
+
+def refuse_sim_flags(args: argparse.Namespace, world: str) -> None:
+    """``--planning skip`` or ``--observer oracle`` on a world without a model bag does nothing: refuse it."""
+    for attr, (flag, value, default) in SIM_ONLY_VALUES.items():
+        if getattr(args, attr, None) == value:
+            raise InvalidValueError(
+                flag,
+                value,
+                f"{default!r} on --world {world}: only the sim world's model bag can "
+                "skip planning or be read without perception",
             )
 
 

@@ -268,3 +268,50 @@ def test_train_a_baseline_without_the_extra_exits_2(tmp_path, capsys, monkeypatc
     assert code == 2 and len(err) == 1
     assert "[baselines] extra" in err[0] and "pip install -e '.[baselines]'" in err[0]
     assert not run_dir.exists()
+
+
+@pytest.mark.parametrize("flag", [["--planning", "skip"], ["--observer", "oracle"]])
+@pytest.mark.parametrize("world", ["mujoco", "real"])
+def test_sim_only_flags_on_another_world_are_refused_by_name(
+    flag: list[str], world: str, tmp_path, capsys
+) -> None:
+    """``train --world mujoco --planning skip``: only the sim world honours it; exit 2 naming it, no run dir."""
+    from bagbot.cli.main import main
+
+    run_dir = tmp_path / "run"
+    argv = [
+        "train",
+        "--world",
+        world,
+        "--steps-per-state",
+        "1",
+        "--run-dir",
+        str(run_dir),
+    ]
+    assert main([*argv, *flag]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and flag[0] in err[0] and f"--world {world}" in err[0], err
+    assert not run_dir.exists()
+
+
+def test_sim_settings_of_a_config_file_on_another_world_are_said_once(caplog) -> None:
+    """[sim] observer = "oracle" in a file, on a world without a model bag: one warning naming both."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from cell_world import CellWorld
+
+    from bagbot.config import RunConfig
+    from bagbot.pipeline import Loop
+
+    config = RunConfig.from_mapping({"sim": {"observer": "oracle", "planning": "skip"}})
+    with caplog.at_level("WARNING", logger="bagbot.pipeline"):
+        loop = Loop(config, CellWorld(0.0))
+    assert (loop.observer, loop.planning) == ("perception", "full")
+    warned = [r.getMessage() for r in caplog.records]
+    assert len(warned) == 1 and "'oracle'" in warned[0] and "'skip'" in warned[0]
+    caplog.clear()
+    with caplog.at_level("WARNING", logger="bagbot.pipeline"):
+        Loop(RunConfig(), CellWorld(0.0))
+    assert not caplog.records
