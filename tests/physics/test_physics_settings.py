@@ -164,3 +164,56 @@ def test_bending_elasticity_reaches_the_model() -> None:
     assert np.any(stiff.model.flex_bending)
     # the discrete integrator takes no edge damping
     assert float(stiff.model.flex_edgedamping[0]) == 0.0
+
+
+@pytest.mark.parametrize(
+    ("bag", "physics", "expected"),
+    [
+        ("bag1", {}, None),
+        ("bag2", {}, "set [physics] bag_width_m = 0.25 and bag_opening_m = 0.25"),
+        ("bag2", {"bag_width_m": 0.25, "bag_opening_m": 0.25}, None),
+        ("bag3", {}, "cannot be modelled"),
+    ],
+)
+def test_the_physics_bag_must_have_the_profiles_size(
+    bag: str, physics: dict, expected: str | None
+) -> None:
+    """A profile's width and opening (Table 5) against the modelled bag: refused by sim.bag with the fix."""
+    pytest.importorskip(
+        "mujoco", reason="the [physics] extra (mujoco) is not installed"
+    )
+    from bagbot.physics.world import check_bag_size
+    from perception.profiles import load_profile
+
+    settings = PhysicsSettings(**physics)
+    if expected is None:
+        check_bag_size(settings, load_profile(bag))
+        return
+    with pytest.raises(ConfigError) as err:
+        check_bag_size(settings, load_profile(bag))
+    assert err.value.key == "sim.bag" and expected in err.value.reason
+
+
+def test_a_profile_without_a_size_is_not_checked() -> None:
+    """A TOML profile that gives no width or opening (0) is taken as it is."""
+    pytest.importorskip(
+        "mujoco", reason="the [physics] extra (mujoco) is not installed"
+    )
+    from bagbot.physics.world import check_bag_size
+    from perception.profiles import load_profile
+
+    sizeless = dataclasses.replace(load_profile("bag2"), width_m=0.0)
+    check_bag_size(PhysicsSettings(), sizeless)
+
+
+def test_train_on_bag3_is_refused_before_a_run_directory(tmp_path, capsys) -> None:
+    """`bagbot train --world mujoco --bag bag3`: one line naming sim.bag, exit 2, no run directory."""
+    pytest.importorskip(
+        "mujoco", reason="the [physics] extra (mujoco) is not installed"
+    )
+    run = tmp_path / "r"
+    argv = ["train", "--world", "mujoco", "--bag", "bag3", "--run-dir", str(run)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "sim.bag" in err[0] and "bag3" in err[0], err
+    assert not run.exists()
