@@ -8,22 +8,29 @@ metres along the optical axis, as a RealSense aligns it).
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 
 from bagbot.physics.bag import face_normals_z
+from bagbot.physics.factory import RenderUnavailableError
 from bagbot.physics.sim import ARM_GROUP, CellSim
 from perception.frames import RGBDFrame
 from perception.geometry import CameraModel
 
 
 class PhysicsCamera:
-    """Renders RGB-D frames of a :class:`CellSim` (created on first use)."""
+    """Renders RGB-D frames of a :class:`CellSim` (the GL context made by :meth:`check` or the first frame)."""
 
     def __init__(self, sim: CellSim, camera: CameraModel) -> None:
         self.sim = sim
         self.camera = camera
         self._renderer = None
         self._option = None
+
+    def check(self) -> None:
+        """Create the GL context now: RenderUnavailableError before a run starts, not at its first frame."""
+        self._ready()
 
     def _ready(self) -> None:
         if self._renderer is not None:
@@ -33,7 +40,13 @@ class PhysicsCamera:
         model = self.sim.model
         model.vis.global_.offwidth = max(model.vis.global_.offwidth, intr.width)
         model.vis.global_.offheight = max(model.vis.global_.offheight, intr.height)
-        self._renderer = mujoco.Renderer(model, intr.height, intr.width)
+        try:
+            self._renderer = mujoco.Renderer(model, intr.height, intr.width)
+        except Exception as exc:  # mujoco.FatalError, PyOpenGL's errors, ...
+            first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+            raise RenderUnavailableError(
+                os.environ.get("MUJOCO_GL", ""), f"{type(exc).__name__}: {first}"
+            ) from exc
         option = mujoco.MjvOption()
         option.geomgroup[ARM_GROUP] = 0
         self._option = option

@@ -25,6 +25,19 @@ class PhysicsUnavailableError(PluginError):
         )
 
 
+class RenderUnavailableError(PluginError):
+    """The physics world's camera cannot render offscreen with this ``MUJOCO_GL``."""
+
+    def __init__(self, backend: str, reason: str) -> None:
+        self.backend = backend
+        self.reason = reason
+        super().__init__(
+            "world mujoco",
+            f"its camera cannot render with MUJOCO_GL={backend!r} ({reason}); expected "
+            "'egl' (Debian's libegl1) or 'osmesa' (libosmesa6) on a headless machine",
+        )
+
+
 def make_physics_world(config: Any = None, seed: int = 0) -> Any:
     """A :class:`bagbot.physics.world.PhysicsWorld` for ``config`` (defaults without one)."""
     if importlib.util.find_spec("mujoco") is None:

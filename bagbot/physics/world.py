@@ -150,6 +150,7 @@ class PhysicsWorld:
         self.driver = PhysicsDriver(self.sim, model=self.model)
         self.driver.connect()
         self.renderer = PhysicsCamera(self.sim, self.camera)
+        self.renderer.check()  # a GL failure now, before any run directory
         self.seed = int(seed)
         self.rng = np.random.default_rng(self.seed)
         self.frame_count = 0
