@@ -72,14 +72,21 @@ def run_cell(config: Any, run_dir: str | Path = "") -> Cell:
 
     A real run (``world = "real"``) planned on the ``[cell]`` of the cell
     config its ``[real] cell_config`` names (a relative path is read from the
-    current folder, as ``evaluate`` and ``--resume`` read it); every other
-    world plans on the default cell. A cell config that is gone or broken is
+    current folder, as ``evaluate`` and ``--resume`` read it); a physics run
+    (``world = "mujoco"``) on that of its ``[physics] cell_config``; every
+    other world plans on the default cell. A cell config that is gone or broken is
     a ConfigError that names the file and the run whose config names it.
     """
     from plugins.errors import BagbotError, ConfigError
 
     real = getattr(config, "real", None)
     path = getattr(real, "cell_config", "") if config.world == "real" else ""
+    key = "real.cell_config"
+    if config.world == "mujoco":  # the physics world's own cell config
+        path, key = (
+            getattr(getattr(config, "physics", None), "cell_config", ""),
+            ("physics.cell_config"),
+        )
     if not path:
         return Cell()
     try:
@@ -89,5 +96,5 @@ def run_cell(config: Any, run_dir: str | Path = "") -> Cell:
         raise ConfigError(
             source,
             f"the cell config the run planned on ({path}): {exc}",
-            "real.cell_config",
+            key,
         ) from None

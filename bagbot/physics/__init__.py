@@ -22,7 +22,7 @@ def ensure_gl_backend() -> str:
     """
     backend = os.environ.setdefault("MUJOCO_GL", "egl")
     if backend.lower() not in GL_BACKENDS:
-        from bagbot.physics.factory import RenderUnavailableError
+        from bagbot.physics.errors import RenderUnavailableError
 
         raise RenderUnavailableError(
             backend, f"not a backend mujoco knows: one of {', '.join(GL_BACKENDS[:6])}"

@@ -13,7 +13,7 @@ import os
 import numpy as np
 
 from bagbot.physics.bag import face_normals_z
-from bagbot.physics.factory import RenderUnavailableError
+from bagbot.physics.errors import RenderUnavailableError
 from bagbot.physics.sim import ARM_GROUP, CellSim
 from perception.frames import RGBDFrame
 from perception.geometry import CameraModel

@@ -3,7 +3,8 @@
 The physics world takes from the run config the bag (``sim.bag``), the table
 centre and the position range of the bag (``sim.table_center_m``,
 ``sim.position_range_m``) and its physics parameters from the ``[physics]``
-section (:class:`bagbot.physics.settings.PhysicsSettings`).
+section (:class:`bagbot.physics.settings.PhysicsSettings`), whose
+``cell_config`` names the cell (gripper, table, margins) to build and plan on.
 """
 
 from __future__ import annotations
@@ -11,31 +12,9 @@ from __future__ import annotations
 import importlib.util
 from typing import Any
 
-from plugins.errors import PluginError
+from bagbot.physics.errors import PhysicsUnavailableError, RenderUnavailableError
 
-
-class PhysicsUnavailableError(PluginError):
-    """The ``mujoco`` package (the ``[physics]`` extra) is not installed."""
-
-    def __init__(self) -> None:
-        self.package = "mujoco"
-        super().__init__(
-            "world mujoco",
-            "needs the mujoco package, not installed: pip install -e '.[physics]'",
-        )
-
-
-class RenderUnavailableError(PluginError):
-    """The physics world's camera cannot render offscreen with this ``MUJOCO_GL``."""
-
-    def __init__(self, backend: str, reason: str) -> None:
-        self.backend = backend
-        self.reason = reason
-        super().__init__(
-            "world mujoco",
-            f"its camera cannot render with MUJOCO_GL={backend!r} ({reason}); expected "
-            "'egl' (Debian's libegl1) or 'osmesa' (libosmesa6) on a headless machine",
-        )
+__all__ = ["PhysicsUnavailableError", "RenderUnavailableError", "make_physics_world"]
 
 
 def make_physics_world(config: Any = None, seed: int = 0) -> Any:
@@ -47,10 +26,28 @@ def make_physics_world(config: Any = None, seed: int = 0) -> Any:
     sim = getattr(config, "sim", None)
     if sim is None:
         return PhysicsWorld(seed=seed)
+    settings = getattr(config, "physics", None)
     return PhysicsWorld(
-        settings=getattr(config, "physics", None),
+        settings=settings,
         seed=seed,
         bag=sim.bag,
+        cell=physics_cell(settings),
         table_center_m=tuple(sim.table_center_m),
         position_range_m=sim.position_range_m,
     )
+
+
+def physics_cell(settings: Any) -> Any:
+    """The cell of ``[physics] cell_config`` (None: the default cell); its file's errors name the key."""
+    path = getattr(settings, "cell_config", "")
+    if not path:
+        return None
+    from bagbot.cell_config import load_real_config
+    from plugins.errors import BagbotError, ConfigError
+
+    try:
+        return load_real_config(path, flat_ok=True).cell
+    except BagbotError as exc:
+        # the file's own error names the file: "<file> [cell]: gripper: ..."
+        reason = str(exc).removeprefix("bad configuration in ")
+        raise ConfigError("[physics]", reason, "physics.cell_config") from None

@@ -125,6 +125,11 @@ class PhysicsSettings(Section):
             100; a folded cloth's hundreds of contacts make each costly).
         sleep: Let resting bodies sleep (MuJoCo's island sleeping) until touched.
         sleep_tolerance: Speed below which a body counts as resting, m/s.
+        cell_config: A cell config TOML (the format ``bagbot calibrate`` and
+            ``--cell`` use; its ``[cell]`` table or a file of cell keys) whose
+            cell the world is built and planned on: the gripper (``"3f"``,
+            ``"2f85"``), its mount, the table plane and margins. "" (the
+            default): the default cell.
     """
 
     SECTION = "physics"
@@ -166,8 +171,15 @@ class PhysicsSettings(Section):
     solver_iterations: int = 30
     sleep: bool = True
     sleep_tolerance: float = 0.001
+    cell_config: str = ""
 
     def __post_init__(self) -> None:
+        if not isinstance(self.cell_config, str):
+            raise ConfigError(
+                SOURCE,
+                f"{self.cell_config!r} is not a path (a string)",
+                key="physics.cell_config",
+            )
         for name, (low, high, integer) in BOUNDS.items():
             check_number(
                 SOURCE, f"physics.{name}", getattr(self, name), low, high, integer

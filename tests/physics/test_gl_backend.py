@@ -12,7 +12,7 @@ import mujoco
 
 from bagbot.cli.main import main
 from bagbot.physics import ensure_gl_backend
-from bagbot.physics.factory import RenderUnavailableError
+from bagbot.physics.errors import RenderUnavailableError
 
 
 def test_an_unknown_backend_is_named_before_mujoco_reads_it(monkeypatch) -> None:

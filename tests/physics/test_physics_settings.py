@@ -103,7 +103,12 @@ def test_an_unknown_physics_key_lists_the_known_ones() -> None:
 def test_every_setting_has_a_range_or_is_a_switch() -> None:
     """No [physics] field escapes the checks: bounds, a switch, the grid or the solver's choice."""
     names = {f.name for f in dataclasses.fields(PhysicsSettings)}
-    assert names == set(BOUNDS) | set(SWITCHES) | {"bag_grid", "solver", "integrator"}
+    assert names == set(BOUNDS) | set(SWITCHES) | {
+        "bag_grid",
+        "solver",
+        "integrator",
+        "cell_config",
+    }
     for name, (low, high, _) in BOUNDS.items():
         assert low <= getattr(PhysicsSettings(), name) <= high, name
 
@@ -216,4 +221,52 @@ def test_train_on_bag3_is_refused_before_a_run_directory(tmp_path, capsys) -> No
     assert main(argv) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "sim.bag" in err[0] and "bag3" in err[0], err
+    assert not run.exists()
+
+
+def test_the_physics_world_is_built_and_planned_on_its_cell_config(tmp_path) -> None:
+    """[physics] cell_config with gripper = "2f85": the world's fingers, its cell and the run's cell are the 2F-85's."""
+    pytest.importorskip(
+        "mujoco", reason="the [physics] extra (mujoco) is not installed"
+    )
+    import mujoco
+
+    from bagbot.cell_config import run_cell
+    from bagbot.physics.factory import make_physics_world
+
+    cell_file = tmp_path / "cell.toml"
+    cell_file.write_text('[cell]\ngripper = "2f85"\ntable_margin_m = 0.02\n')
+    config = RunConfig.from_mapping(
+        {"world": "mujoco", "physics": {"cell_config": str(cell_file)}}
+    )
+    world = make_physics_world(config)
+    try:
+        assert world.cell.gripper == "2f85" and world.cell.table_margin_m == 0.02
+        names = {
+            mujoco.mj_id2name(world.sim.model, mujoco.mjtObj.mjOBJ_GEOM, g)
+            for g in world.sim.geoms.fingertips
+        }
+        assert names == {"fingertip_left_open", "fingertip_right_open"}
+        assert run_cell(config) == world.cell
+    finally:
+        world.close()
+
+
+@pytest.mark.parametrize(
+    ("value", "expected"), [(3, "not a path"), ("/nonexistent/cell.toml", "not found")]
+)
+def test_a_bad_physics_cell_config_is_named(tmp_path, capsys, value, expected) -> None:
+    """A cell_config that is not a string or not a file: one line naming physics.cell_config, exit 2."""
+    pytest.importorskip(
+        "mujoco", reason="the [physics] extra (mujoco) is not installed"
+    )
+    path = tmp_path / "run.toml"
+    path.write_text(f"[physics]\ncell_config = {value!r}\n".replace("'", '"'))
+    run = tmp_path / "r"
+    code = main(
+        ["train", "--world", "mujoco", "--config", str(path), "--run-dir", str(run)]
+    )
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1, err
+    assert "physics.cell_config" in err[0] and expected in err[0], err
     assert not run.exists()
