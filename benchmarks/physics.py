@@ -47,6 +47,7 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 from bagbot.config import RunConfig  # noqa: E402
+from bagbot.physics.factory import physics_cell  # noqa: E402
 from bagbot.physics.world import PhysicsWorld  # noqa: E402
 from bagbot.training import Trainer  # noqa: E402
 from plugins.errors import BagbotError  # noqa: E402
@@ -183,7 +184,13 @@ def main() -> int:
     if hasattr(os, "sched_setaffinity"):
         core = args.core if args.core is not None else max(os.sched_getaffinity(0))
         os.sched_setaffinity(0, {core})
-    world = PhysicsWorld(settings=base.physics, seed=args.seed)
+    try:
+        world = PhysicsWorld(
+            settings=base.physics, seed=args.seed, cell=physics_cell(base.physics)
+        )
+    except BagbotError as exc:
+        print(f"benchmarks/physics.py: {exc}", file=sys.stderr)
+        return 2
     dt = float(world.sim.model.opt.timestep)
     labels = {
         "asleep": "bag asleep (arm and hand only)",
