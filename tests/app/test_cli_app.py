@@ -239,21 +239,20 @@ def test_real_cell_flags_on_the_sim_world_are_refused_by_name(
     flag: list[str], tmp_path, capsys
 ) -> None:
     """``train --world sim --host ...``: the flag would do nothing; exit 2 naming it, no run dir."""
+    assert_refused_by_name("sim", flag, "--world real", tmp_path, capsys)
+
+
+def assert_refused_by_name(
+    world: str, flag: list[str], says: str, tmp_path, capsys
+) -> None:
+    """`bagbot train --world WORLD FLAG` exits 2 with one line naming the flag and ``says``, no run dir."""
     from bagbot.cli.main import main
 
     run_dir = tmp_path / "run"
-    argv = [
-        "train",
-        "--world",
-        "sim",
-        "--steps-per-state",
-        "1",
-        "--run-dir",
-        str(run_dir),
-    ]
-    assert main([*argv, *flag]) == 2
+    argv = ["train", "--world", world, "--steps-per-state", "1"]
+    assert main([*argv, "--run-dir", str(run_dir), *flag]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and flag[0] in err[0] and "--world real" in err[0], err
+    assert len(err) == 1 and flag[0] in err[0] and says in err[0], err
     assert not run_dir.exists()
 
 
@@ -276,22 +275,7 @@ def test_sim_only_flags_on_another_world_are_refused_by_name(
     flag: list[str], world: str, tmp_path, capsys
 ) -> None:
     """``train --world mujoco --planning skip``: only the sim world honours it; exit 2 naming it, no run dir."""
-    from bagbot.cli.main import main
-
-    run_dir = tmp_path / "run"
-    argv = [
-        "train",
-        "--world",
-        world,
-        "--steps-per-state",
-        "1",
-        "--run-dir",
-        str(run_dir),
-    ]
-    assert main([*argv, *flag]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and flag[0] in err[0] and f"--world {world}" in err[0], err
-    assert not run_dir.exists()
+    assert_refused_by_name(world, flag, f"--world {world}", tmp_path, capsys)
 
 
 def test_sim_settings_of_a_config_file_on_another_world_are_said_once(caplog) -> None:
