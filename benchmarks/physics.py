@@ -40,14 +40,19 @@ sys.path[:] = [
 ]
 
 from bagbot.physics import ensure_gl_backend  # noqa: E402
+from bagbot.physics.errors import RenderUnavailableError  # noqa: E402
 
-ensure_gl_backend()
+try:
+    ensure_gl_backend()
+except RenderUnavailableError as exc:  # before mujoco's import raises on it
+    print(f"benchmarks/physics.py: {exc}", file=sys.stderr)
+    raise SystemExit(2) from None
 
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 from bagbot.config import RunConfig  # noqa: E402
-from bagbot.physics.factory import physics_cell  # noqa: E402
+from bagbot.physics.factory import make_physics_world  # noqa: E402
 from bagbot.physics.world import PhysicsWorld  # noqa: E402
 from bagbot.training import Trainer  # noqa: E402
 from plugins.errors import BagbotError  # noqa: E402
@@ -184,10 +189,8 @@ def main() -> int:
     if hasattr(os, "sched_setaffinity"):
         core = args.core if args.core is not None else max(os.sched_getaffinity(0))
         os.sched_setaffinity(0, {core})
-    try:
-        world = PhysicsWorld(
-            settings=base.physics, seed=args.seed, cell=physics_cell(base.physics)
-        )
+    try:  # the run config's world: its bag, table centre and cell config
+        world = make_physics_world(base.replace(world="mujoco"), args.seed)
     except BagbotError as exc:
         print(f"benchmarks/physics.py: {exc}", file=sys.stderr)
         return 2

@@ -25,6 +25,31 @@ def test_an_unknown_backend_is_named_before_mujoco_reads_it(monkeypatch) -> None
     assert ensure_gl_backend() == "EGL"
 
 
+@pytest.mark.parametrize(
+    ("value", "taken"),
+    [("cgl", False), ("wgl", False), (" egl", True), ("on", True), ("0", True)],
+)
+def test_the_backends_are_mujocos_own_on_linux(monkeypatch, value, taken) -> None:
+    """On Linux cgl and wgl are refused as mujoco refuses them; its other words pass."""
+    import platform
+
+    monkeypatch.setattr(platform, "system", lambda: "Linux")
+    monkeypatch.setenv("MUJOCO_GL", value)
+    if taken:
+        assert ensure_gl_backend() == value
+    else:
+        with pytest.raises(RenderUnavailableError, match="Linux"):
+            ensure_gl_backend()
+
+
+def test_an_empty_backend_is_taken_as_unset(monkeypatch) -> None:
+    """MUJOCO_GL="" becomes egl, the headless default."""
+    import os
+
+    monkeypatch.setenv("MUJOCO_GL", "  ")
+    assert ensure_gl_backend() == "egl" and os.environ["MUJOCO_GL"] == "egl"
+
+
 def _no_context(*args: object, **kwargs: object) -> None:
     raise mujoco.FatalError("an OpenGL platform library has not been loaded")
 
