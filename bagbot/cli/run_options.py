@@ -265,7 +265,7 @@ def apply_flags(
         raise ConfigError("command line", exc.reason, key=flag) from None
     if config.world != "real":
         refuse_real_flags(args, config.world)
-    if config.world != "sim":
+    if config.world in NO_MODEL_BAG:
         refuse_sim_flags(args, config.world)
     return config
 
@@ -316,7 +316,10 @@ def refuse_real_flags(args: argparse.Namespace, world: str) -> None:
             )
 
 
-#: The sim world's flags and the values no other world honours (it perceives and plans in full).
+#: The built-in worlds without a model bag: the loop perceives and plans in full on them
+#: (it asks a world for the ModelWorld protocol, so a plugin world is left to its warning).
+NO_MODEL_BAG = ("mujoco", "real")
+#: The sim flags and the values only a model bag honours.
 SIM_ONLY_VALUES = {
     "planning": ("--planning", "skip", "full"),
     "observer": ("--observer", "oracle", "perception"),
@@ -324,14 +327,15 @@ SIM_ONLY_VALUES = {
 
 
 def refuse_sim_flags(args: argparse.Namespace, world: str) -> None:
-    """``--planning skip`` or ``--observer oracle`` on a world without a model bag does nothing: refuse it."""
+    """``--planning skip`` or ``--observer oracle`` on a built-in world without a model bag does nothing: refuse it."""
     for attr, (flag, value, default) in SIM_ONLY_VALUES.items():
         if getattr(args, attr, None) == value:
             raise InvalidValueError(
                 flag,
                 value,
-                f"{default!r} on --world {world}: only the sim world's model bag can "
-                "skip planning or be read without perception",
+                f"{default!r} (this run's world is {world!r}: only a world whose bag "
+                "is a model, as the sim world's, can skip planning or be read "
+                "without perception)",
             )
 
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
 
 from plugins.checks import Section, check_choice, check_number
@@ -129,7 +130,8 @@ class PhysicsSettings(Section):
             ``--cell`` use; its ``[cell]`` table or a file of cell keys) whose
             cell the world is built and planned on: the gripper (``"3f"``,
             ``"2f85"``), its mount, the table plane and margins. "" (the
-            default): the default cell.
+            default): the default cell. A relative path is read from the
+            current folder and kept absolute (the run directory records it so).
     """
 
     SECTION = "physics"
@@ -180,6 +182,11 @@ class PhysicsSettings(Section):
                 f"{self.cell_config!r} is not a path (a string)",
                 key="physics.cell_config",
             )
+        if self.cell_config:
+            # read from the folder the run starts in and kept absolute, so a
+            # resume or evaluate from another folder reads the same file
+            absolute = str(Path(self.cell_config).expanduser().absolute())
+            object.__setattr__(self, "cell_config", absolute)
         for name, (low, high, integer) in BOUNDS.items():
             check_number(
                 SOURCE, f"physics.{name}", getattr(self, name), low, high, integer

@@ -1,10 +1,14 @@
 """The train / evaluate / experiment / demo commands on the sim world."""
 
 import json
+import sys
+from pathlib import Path
 
 import pytest
 
 from bagbot.cli.main import main
+
+sys.path.insert(0, str(Path(__file__).parent))  # the test helpers (cell_world)
 
 QUICK = ["--observer", "oracle", "--planning", "skip"]
 
@@ -245,7 +249,7 @@ def test_real_cell_flags_on_the_sim_world_are_refused_by_name(
 def assert_refused_by_name(
     world: str, flag: list[str], says: str, tmp_path, capsys
 ) -> None:
-    """`bagbot train --world WORLD FLAG` exits 2 with one line naming the flag and ``says``, no run dir."""
+    """``bagbot train --world WORLD FLAG`` exits 2 with one line naming the flag and ``says``, no run dir."""
     from bagbot.cli.main import main
 
     run_dir = tmp_path / "run"
@@ -275,19 +279,18 @@ def test_sim_only_flags_on_another_world_are_refused_by_name(
     flag: list[str], world: str, tmp_path, capsys
 ) -> None:
     """``train --world mujoco --planning skip``: only the sim world honours it; exit 2 naming it, no run dir."""
-    assert_refused_by_name(world, flag, f"--world {world}", tmp_path, capsys)
+    assert_refused_by_name(
+        world, flag, f"this run's world is {world!r}", tmp_path, capsys
+    )
 
 
 def test_sim_settings_of_a_config_file_on_another_world_are_said_once(caplog) -> None:
-    """[sim] observer = "oracle" in a file, on a world without a model bag: one warning naming both."""
-    import sys
-    from pathlib import Path
-
-    sys.path.insert(0, str(Path(__file__).parent))
+    """[sim] observer = "oracle" in a file: one warning naming both on a world without a model bag, none on the sim world."""
     from cell_world import CellWorld
 
     from bagbot.config import RunConfig
     from bagbot.pipeline import Loop
+    from bagbot.sim.world import SimWorld
 
     config = RunConfig.from_mapping({"sim": {"observer": "oracle", "planning": "skip"}})
     with caplog.at_level("WARNING", logger="bagbot.pipeline"):
@@ -298,4 +301,6 @@ def test_sim_settings_of_a_config_file_on_another_world_are_said_once(caplog) ->
     caplog.clear()
     with caplog.at_level("WARNING", logger="bagbot.pipeline"):
         Loop(RunConfig(), CellWorld(0.0))
+        sim = Loop(config, SimWorld(seed=0))  # the sim world honours both
     assert not caplog.records
+    assert (sim.observer, sim.planning) == ("oracle", "skip")

@@ -270,3 +270,12 @@ def test_a_bad_physics_cell_config_is_named(tmp_path, capsys, value, expected) -
     assert code == 2 and len(err) == 1, err
     assert "physics.cell_config" in err[0] and expected in err[0], err
     assert not run.exists()
+
+
+def test_a_relative_cell_config_is_kept_absolute(tmp_path, monkeypatch) -> None:
+    """cell_config = "cell.toml" is read from the current folder and recorded absolute (a resume elsewhere reads the same file)."""
+    monkeypatch.chdir(tmp_path)
+    settings = PhysicsSettings(cell_config="cell.toml")
+    assert settings.cell_config == str(tmp_path / "cell.toml")
+    again = PhysicsSettings.from_dict(settings.to_dict())
+    assert again.cell_config == settings.cell_config
