@@ -12,8 +12,24 @@ from collections.abc import Iterable, Sequence
 from typing import Any
 
 
+def _rebuild(cls: type, args: tuple[Any, ...], state: dict[str, Any]) -> BagbotError:
+    """Unpickle a :class:`BagbotError` without calling its ``__init__``."""
+    error = cls.__new__(cls)
+    Exception.__init__(error, *args)
+    error.__dict__.update(state)
+    return error
+
+
 class BagbotError(Exception):
-    """Base of every error raised on purpose by bagbot."""
+    """Base of every error raised on purpose by bagbot.
+
+    Errors pickle whole (message and attributes) whatever their ``__init__``
+    takes, so one raised in a worker process (a sweep's pool, a Ray task)
+    reaches the caller as itself, not as a broken pool.
+    """
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (_rebuild, (type(self), self.args, dict(self.__dict__)))
 
 
 class InvalidValueError(BagbotError, ValueError):
