@@ -145,6 +145,21 @@ def check_row_caps(base: RunConfig, rows: list[Row], plugins: Any = None) -> Non
         )
 
 
+def check_world_configs(
+    base: RunConfig, bags: Sequence[str], plugins: Any = None
+) -> None:
+    """The world factory's ``check_config`` (if it has one) for the run's bag and each evaluation bag, before any row."""
+    from bagbot.registry import default_plugins
+
+    check = getattr(
+        (plugins or default_plugins()).worlds.get(base.world), "check_config", None
+    )
+    if check is None:
+        return
+    for bag in dict.fromkeys((base.sim.bag, *bags)):
+        check(base.replace(sim={"bag": bag}))
+
+
 def _train_eval(
     task: tuple[dict[str, Any], str, int, int, tuple[str, ...]],
 ) -> dict[str, Any]:
@@ -257,6 +272,7 @@ def run_paper(
     unavailable = unavailable_rows(rows)
     rows = [r for r in rows if r.label not in unavailable]
     check_row_caps(base, rows)
+    check_world_configs(base, bags)
     top = (
         max(r.steps_per_state for r in rows if r.learner == "pi-learning")
         if any(r.learner == "pi-learning" for r in rows)

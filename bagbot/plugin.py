@@ -33,6 +33,17 @@ def make_mujoco_world(config: Any = None, seed: int = 0) -> Any:
     return make_physics_world(config, seed)
 
 
+def check_mujoco_config(config: Any) -> None:
+    """What the physics world would refuse in ``config``, without building it."""
+    from bagbot.physics.factory import check_physics_config
+
+    check_physics_config(config)
+
+
+# read from the registry by `bagbot experiment` before its first row
+make_mujoco_world.check_config = check_mujoco_config  # type: ignore[attr-defined]
+
+
 @hookimpl
 def register_worlds(register: Register) -> None:
     """Register the simulated world ("sim") and the physics world ("mujoco")."""

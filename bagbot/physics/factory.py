@@ -51,3 +51,25 @@ def physics_cell(settings: Any) -> Any:
         # the file's own error names the file: "<file> [cell]: gripper: ..."
         reason = str(exc).removeprefix("bad configuration in ")
         raise ConfigError("[physics]", reason, "physics.cell_config") from None
+
+
+def check_physics_config(config: Any) -> None:
+    """Everything the ``mujoco`` world would refuse, without building it (no physics, no GL context).
+
+    The extra, the ``MUJOCO_GL`` value, ``[physics] cell_config`` and the bag's
+    size against ``sim.bag``'s profile. ``bagbot experiment`` calls it for
+    every bag before its first row; the world itself checks the same.
+    """
+    if importlib.util.find_spec("mujoco") is None:
+        raise PhysicsUnavailableError()
+    from bagbot.physics import ensure_gl_backend
+    from bagbot.physics.bag_size import check_bag_size
+    from bagbot.physics.settings import PhysicsSettings
+    from perception.profiles import load_profile
+
+    ensure_gl_backend()
+    settings = getattr(config, "physics", None) or PhysicsSettings()
+    physics_cell(settings)
+    sim = getattr(config, "sim", None)
+    if sim is not None:
+        check_bag_size(settings, load_profile(sim.bag))

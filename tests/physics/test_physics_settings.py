@@ -187,7 +187,7 @@ def test_the_physics_bag_must_have_the_profiles_size(
     pytest.importorskip(
         "mujoco", reason="the [physics] extra (mujoco) is not installed"
     )
-    from bagbot.physics.world import check_bag_size
+    from bagbot.physics.bag_size import check_bag_size
     from perception.profiles import load_profile
 
     settings = PhysicsSettings(**physics)
@@ -204,7 +204,7 @@ def test_a_profile_without_a_size_is_not_checked() -> None:
     pytest.importorskip(
         "mujoco", reason="the [physics] extra (mujoco) is not installed"
     )
-    from bagbot.physics.world import check_bag_size
+    from bagbot.physics.bag_size import check_bag_size
     from perception.profiles import load_profile
 
     sizeless = dataclasses.replace(load_profile("bag2"), width_m=0.0)
@@ -279,3 +279,22 @@ def test_a_relative_cell_config_is_kept_absolute(tmp_path, monkeypatch) -> None:
     assert settings.cell_config == str(tmp_path / "cell.toml")
     again = PhysicsSettings.from_dict(settings.to_dict())
     assert again.cell_config == settings.cell_config
+
+
+def test_an_experiment_on_the_physics_world_checks_every_bag_before_any_row(
+    tmp_path, capsys, monkeypatch
+) -> None:
+    """`bagbot experiment paper --world mujoco --bags bag3`: refused at once, no row run, nothing written."""
+    from bagbot import experiments
+
+    def no_row(*args: object, **kwargs: object) -> None:
+        raise AssertionError("a row ran before the refusal")
+
+    monkeypatch.setattr(experiments, "_train_eval", no_row)
+    out = tmp_path / "out"
+    argv = ["experiment", "paper", "--world", "mujoco", "--bags", "bag3"]
+    argv += ["--budgets", "1", "--seeds", "1", "--learners", "pi-learning"]
+    assert main([*argv, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "sim.bag" in err[0] and "bag3" in err[0], err
+    assert not out.exists()
