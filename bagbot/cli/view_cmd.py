@@ -6,7 +6,8 @@ the action chosen, the plan (TCP path, segments, contact, gripper events, the
 arm under a time slider playing at true speed) and the outcome. Serves on
 127.0.0.1 and prints the URL; Ctrl+C or the page's Stop button ends it. The
 cell (table, workspace box, gripper) is the run's own: the cell config its
-``config.toml`` names for a real run, the default cell otherwise. Needs
+``config.toml`` names for a real run (``[real] cell_config``) or a MuJoCo
+run (``[physics] cell_config``), the default cell otherwise. Needs
 the ``[view]`` extra. Steps logged before the view existed show their text
 only (their records carry no ``view`` entry).
 """
