@@ -83,10 +83,8 @@ def run_cell(config: Any, run_dir: str | Path = "") -> Cell:
     path = getattr(real, "cell_config", "") if config.world == "real" else ""
     key = "real.cell_config"
     if config.world == "mujoco":  # the physics world's own cell config
-        path, key = (
-            getattr(getattr(config, "physics", None), "cell_config", ""),
-            ("physics.cell_config"),
-        )
+        path = getattr(getattr(config, "physics", None), "cell_config", "")
+        key = "physics.cell_config"
     if not path:
         return Cell()
     try:

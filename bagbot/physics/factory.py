@@ -10,9 +10,12 @@ section (:class:`bagbot.physics.settings.PhysicsSettings`), whose
 from __future__ import annotations
 
 import importlib.util
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from bagbot.physics.errors import PhysicsUnavailableError, RenderUnavailableError
+
+if TYPE_CHECKING:
+    from motion.cell import Cell
 
 __all__ = ["PhysicsUnavailableError", "RenderUnavailableError", "make_physics_world"]
 
@@ -37,7 +40,7 @@ def make_physics_world(config: Any = None, seed: int = 0) -> Any:
     )
 
 
-def physics_cell(settings: Any) -> Any:
+def physics_cell(settings: Any) -> Cell | None:
     """The cell of ``[physics] cell_config`` (None: the default cell); its file's errors name the key."""
     path = getattr(settings, "cell_config", "")
     if not path:

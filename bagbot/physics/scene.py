@@ -130,7 +130,8 @@ def fingers_of(gripper: str) -> tuple[tuple[Any, ...], tuple[FingerSpec, ...]]:
             axis = (float(-xy[0] / norm), float(-xy[1] / norm), 0.0)
             travel = max(norm - tip.radius_m * 0.5, 0.005)
         fingers.append(FingerSpec(key, axis, travel, tuple(spheres)))
-    for pad in closed.values():  # a closed posture of no finger's open pad
+    if closed:  # a closed posture of no finger's open pad
+        pad = next(iter(closed.values()))
         raise InvalidValueError(
             "closed pad", pad.name, "an _open sphere of the same finger"
         )
