@@ -74,6 +74,10 @@ class TrainSettings(Section):
         seed: Seed of the run (world, learner and runner generators derive from it).
         human_gate: Ask "valid step? [y/n]" before each update (real runs).
         infeasible_reward_s0_s2: Reward given when a plan is infeasible in s0..s2.
+        max_failed_in_a_row: The run stops (:class:`bagbot.run_errors.RunStoppedError`)
+            when this many executions in a row failed (a driver that lost the
+            arm, a physics that diverged), instead of setting up and failing
+            forever; ``bagbot train --resume`` continues it.
     """
 
     SECTION = "train"
@@ -86,6 +90,7 @@ class TrainSettings(Section):
     seed: int = 0
     human_gate: bool = False
     infeasible_reward_s0_s2: float = 0.0
+    max_failed_in_a_row: int = 3
 
     def __post_init__(self) -> None:
         src = "train settings"
@@ -114,6 +119,9 @@ class TrainSettings(Section):
             )
         check_number(
             src, "train.infeasible_reward_s0_s2", self.infeasible_reward_s0_s2, -10, 10
+        )
+        check_number(
+            src, "train.max_failed_in_a_row", self.max_failed_in_a_row, 1, 1000, True
         )
 
     def to_dict(self) -> dict[str, Any]:

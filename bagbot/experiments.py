@@ -25,6 +25,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from bagbot.config import RunConfig
+from bagbot.run_errors import RunStoppedError
 from bagbot.sweep import Executor, LocalExecutor
 
 log = logging.getLogger(__name__)
@@ -172,7 +173,11 @@ def _train_eval(
     )
     t0 = time.perf_counter()
     trainer = training.Trainer(config)
-    summary = trainer.run()
+    try:
+        summary = trainer.run()
+    except RunStoppedError as exc:  # the matrix stops; the message names the row
+        row = f"experiment row {learner}, {steps} steps per state, seed {seed}"
+        raise RunStoppedError("", exc.failures, exc.last_message, row) from None
     result = evaluation.evaluate(config, trainer.learner)
     out: dict[str, Any] = {
         "learner": learner,

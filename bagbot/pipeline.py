@@ -52,6 +52,8 @@ class ActResult:
     timings_ms: dict[str, float] = field(default_factory=dict)
     #: The executed plan sampled for ``bagbot view`` (PlanTrack.to_dict), or None.
     track: dict[str, Any] | None = None
+    #: A failed act the operator declined (nothing moved; not the cell's failure).
+    declined: bool = False
 
 
 def _events_from_moves(
@@ -300,6 +302,7 @@ class Loop:
                 len(plan.gripper_events),
                 message=f"{type(exc).__name__}: {exc}",
                 timings_ms=timings,
+                declined=bool(getattr(exc, "operator_declined", False)),
             )
         timings["execute_ms"] = (time.perf_counter() - t1) * 1e3
         outcome = getattr(self.world, "last_outcome", None)

@@ -53,7 +53,10 @@ Confirm = Callable[[str], bool]
 
 
 class OperatorDeclinedError(DriverError):
-    """The operator answered no; nothing moved."""
+    """The operator answered no; nothing moved (no failure of the cell: not counted as one)."""
+
+    #: Read by the loop: a decline is logged failed but is no execution failure.
+    operator_declined = True
 
     def __init__(self, what: str) -> None:
         self.what = what

@@ -35,8 +35,15 @@ from bagbot.run_dir import (
 )
 from bagbot.run_lock import RunLock
 from bagbot.run_parts import Gate
-from bagbot.runlog import LOG_NAME, LogTail, StepLog, check_log_prefix, log_size
-from bagbot.training import Position, Progress, Totals, Trainer
+from bagbot.runlog import (
+    LOG_NAME,
+    LogTail,
+    StepLog,
+    check_log_prefix,
+    log_size,
+    read_log,
+)
+from bagbot.training import Position, Progress, Totals, Trainer, failures_in_a_row
 from plugins.errors import BagbotError, StateFileError
 
 log = logging.getLogger(__name__)
@@ -143,6 +150,10 @@ def open_resume(
         trainer = Trainer(config, run_dir, plugins, gate, progress)
         if checkpoint is not None:
             _restore(trainer, checkpoint, run_dir / CHECKPOINT_NAME)
+            # failures in a row go on from the log, unless they stopped the run
+            row = failures_in_a_row(read_log(log_path).records[:records])
+            stopped = row >= config.train.max_failed_in_a_row
+            trainer.failed_in_a_row = 0 if stopped else row
         # Everything was checked: from here on the run directory changes.
         remove_stale_temporaries(run_dir)
         if not (run_dir / META_NAME).exists():

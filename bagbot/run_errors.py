@@ -1,4 +1,4 @@
-"""Errors of a run directory as a whole: not a directory, not writable, in use.
+"""Errors of a run as a whole: its directory not a directory, not writable, in use; its executions failing.
 
 Damaged files inside it (checkpoint, log, config) raise
 :class:`~plugins.errors.StateFileError` naming the file; a fresh start into a
@@ -41,4 +41,33 @@ class RunLockedError(RunDirError):
         doing = f" ({command})" if command else ""
         super().__init__(
             path, f"in use by {who}{doing}; wait for it to end or stop it first"
+        )
+
+
+class RunStoppedError(BagbotError):
+    """Training stopped: ``train.max_failed_in_a_row`` executions in a row failed.
+
+    Every record is logged and checkpointed first, so ``bagbot train
+    --resume`` continues the run once the cause is fixed (``bagbot train``
+    prints that command, with the flags the run needs). A motion the operator
+    declined is no failure of the cell and does not count.
+
+    Attributes:
+        path: The run directory ("" for a run without one).
+        failures: How many executions in a row failed.
+        last_message: The last failure's message.
+        row: Which run of a ``bagbot experiment`` stopped ("" outside one).
+    """
+
+    def __init__(
+        self, path: str, failures: int, last_message: str, row: str = ""
+    ) -> None:
+        self.path = path
+        self.failures = int(failures)
+        self.last_message = last_message
+        self.row = row
+        where = f"{row}: " if row else ""
+        super().__init__(
+            f"{where}training stopped: {failures} executions in a row failed "
+            f"(train.max_failed_in_a_row = {failures}); the last: {last_message}"
         )

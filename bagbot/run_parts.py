@@ -7,6 +7,7 @@ Shared by training (:mod:`bagbot.training`) and evaluation
 from __future__ import annotations
 
 import inspect
+import logging
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
@@ -14,6 +15,7 @@ from bagbot import task
 from bagbot.config import RunConfig
 from bagbot.world import World
 from plugins.actions import ActionSpace
+from plugins.errors import BagbotError
 from plugins.learner import Learner
 from plugins.manager import PluginSet
 from plugins.observation import Observation
@@ -21,6 +23,8 @@ from plugins.states import TaskState
 
 if TYPE_CHECKING:
     from bagbot.pipeline import Loop
+
+log = logging.getLogger(__name__)
 
 #: World set-ups tried before accepting a state perception did not expect.
 SETUP_TRIES = 5
@@ -117,11 +121,21 @@ def set_up_step(
 
     Tries up to :data:`SETUP_TRIES` set-ups until perception sees the expected
     state with an action space; returns the last observation and the tries used.
+    A set-up that raises an error marked ``set_up_again`` (the physics world's
+    :class:`~bagbot.physics.errors.PhysicsDivergedError`) is a failed try too.
     """
     expected = task.STEP_START_STATE[start_step]
     obs = None
     for tries in range(1, SETUP_TRIES + 1):
-        world.reset(start_step=start_step)
+        try:
+            world.reset(start_step=start_step)
+        except BagbotError as exc:
+            # a world's error that a new set-up may cure (a diverged physics)
+            # is a failed try; the last one is raised
+            if not getattr(exc, "set_up_again", False) or tries == SETUP_TRIES:
+                raise
+            log.warning("set-up %d of step %d failed: %s", tries, start_step, exc)
+            continue
         obs = loop.observe(timings)
         if obs.state == expected and action_space(obs) is not None:
             return obs, tries

@@ -7,7 +7,9 @@ start state before each one (the authors' human refolds or re-opens the bag).
 
 **Statuses.** A step whose execution fails (connection lost, driver error,
 the operator declined the motion) is logged ``failed`` and never counted or
-learned from; a step the human gate rejects is logged ``rejected``, likewise.
+learned from, and ``train.max_failed_in_a_row`` of them in a row stop the
+run (:class:`~bagbot.run_errors.RunStoppedError`, after the last is logged);
+a step the human gate rejects is logged ``rejected``, likewise.
 A plan the planner refuses (nothing moved) is a training step with the
 state's minimum reward.
 
@@ -35,6 +37,7 @@ from bagbot.config import RunConfig
 from bagbot.interrupts import deferred_interrupt
 from bagbot.pipeline import FAILED, INFEASIBLE, Loop
 from bagbot.run_dir import LEARNER_NAME, SUMMARY_NAME, create_run_dir
+from bagbot.run_errors import RunStoppedError
 from bagbot.run_lock import RunLock
 from bagbot.run_parts import (
     Gate,
@@ -119,6 +122,9 @@ class Trainer:
         self.steplog: StepLog | None = None
         self.lock: RunLock | None = None
         self.curve: list[dict[str, Any]] = []
+        # executions failed in a row; a resume reads it from the log's records
+        # (failures_in_a_row), so a killed run goes on as the unbroken one would
+        self.failed_in_a_row = 0
 
     # ------------------------------------------------------------ plan
 
@@ -191,8 +197,16 @@ class Trainer:
         if result.status == FAILED:
             self.totals.failed += 1
             self.position.in_episode = False  # the real cell needs a new set-up
+            if result.declined:
+                record["declined"] = True  # the operator's no: not counted in a row
             self._finish_record(record, timings, t_start, counted=False, obs=obs)
+            if not result.declined:
+                self.failed_in_a_row += 1
+            if self.failed_in_a_row >= c.max_failed_in_a_row:
+                where = str(self.run_dir) if self.run_dir is not None else ""
+                raise RunStoppedError(where, self.failed_in_a_row, result.message)
             return record
+        self.failed_in_a_row = 0
         if result.status == INFEASIBLE:
             self.totals.infeasible += 1
             next_obs = obs
@@ -363,6 +377,22 @@ class Trainer:
             "robot_time_s": self.totals.robot_time_s,
             "motion_s": self.totals.motion_s,
         }
+
+
+def failures_in_a_row(records: list[dict[str, Any]]) -> int:
+    """Failed executions at the log's end, in a row (declines and unreadable set-ups skipped).
+
+    An executed, refused or rejected step ends the row, as in :meth:`Trainer.step`.
+    """
+    count = 0
+    for record in reversed(records):
+        status = record.get("status")
+        if status == "unobservable" or (status == "failed" and record.get("declined")):
+            continue
+        if status != "failed":
+            break
+        count += 1
+    return count
 
 
 def train(

@@ -36,6 +36,7 @@ from bagbot.cli.run_options import (
 )
 from bagbot.resume import open_resume
 from bagbot.run_dir import CONFIG_NAME, load_run_config
+from bagbot.run_errors import RunStoppedError
 from plugins.errors import BagbotError, ConfigError
 
 #: Worlds on which the human gate is on unless ``--no-human-gate``.
@@ -71,6 +72,8 @@ RUN_FLAGS = (
     "cell",
 )
 EXIT_INTERRUPTED = 130
+#: A run stopped by failed executions exits as any project error does.
+EXIT_STOPPED = 2
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -239,6 +242,12 @@ def run(args: argparse.Namespace) -> int:
                 "bagbot: interrupted before the run directory was made", file=sys.stderr
             )
         return EXIT_INTERRUPTED
+    except RunStoppedError as exc:  # the command last, so it can be pasted
+        print(
+            f"bagbot: error: {exc}; continue with: {resume_command(args, run_dir)}",
+            file=sys.stderr,
+        )
+        return EXIT_STOPPED
     summary = trainer.summary()
     summary["run_dir"] = str(run_dir)
     if args.evaluate:

@@ -173,6 +173,7 @@ RUN_FIELDS = (
     ("train.max_actions_per_episode", INT, ""),
     ("train.seed", INT, ""),
     ("train.infeasible_reward_s0_s2", FLT, "neg"),
+    ("train.max_failed_in_a_row", INT, ""),
     ("eval.attempts", INT, ""),
     ("eval.max_actions_per_step", INT, ""),
     ("eval.seed_offset", INT, ""),

@@ -1,0 +1,216 @@
+"""Executions that keep failing stop the run (train.max_failed_in_a_row) instead of failing forever."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from bagbot.cli.main import main
+from bagbot.config import RunConfig
+from bagbot.resume import open_resume, resume
+from bagbot.run_errors import RunStoppedError
+from bagbot.runlog import LOG_NAME, read_log
+from bagbot.training import Trainer, failures_in_a_row
+from motion.errors import DriverConnectionError
+from plugins.errors import ConfigError
+
+
+def _config(limit: int = 3) -> RunConfig:
+    """The sim world, read by its oracle and planned in full, so every step reaches execute."""
+    return RunConfig().replace(
+        sim={"observer": "oracle"},
+        train={"steps_per_state": 1, "max_failed_in_a_row": limit},
+    )
+
+
+def _failing(trainer: Trainer, pattern: list[bool]) -> list[int]:
+    """Make the world's execute raise where ``pattern`` says True (then succeed); return the call count."""
+    real = trainer.world.execute
+    calls = [0]
+
+    def execute(plan):
+        calls[0] += 1
+        if calls[0] <= len(pattern) and pattern[calls[0] - 1]:
+            raise DriverConnectionError("127.0.0.1:30200", "connection lost")
+        return real(plan)
+
+    trainer.world.execute = execute
+    return calls
+
+
+def test_three_failures_in_a_row_stop_the_run_after_logging_them(
+    tmp_path: Path,
+) -> None:
+    """The third failed execution in a row raises RunStoppedError; all three are logged; --resume finishes."""
+    run = tmp_path / "run"
+    trainer = Trainer(_config(), run)
+    trainer.open_run_dir(fresh=True)
+    _failing(trainer, [True] * 100)
+    with pytest.raises(RunStoppedError) as err:
+        trainer.run()
+    e = err.value
+    assert e.failures == 3 and e.path == str(run)
+    assert "connection lost" in e.last_message
+    assert "3 executions in a row failed" in str(e)
+    records = read_log(run / LOG_NAME).records
+    assert [r["status"] for r in records] == ["failed"] * 3
+    assert all(r["counted"] is False for r in records)
+    # the cause fixed (a new world connects), the resumed run finishes
+    resumed = resume(run)
+    assert resumed.finished()
+    statuses = [r["status"] for r in read_log(run / LOG_NAME).records]
+    assert statuses[:3] == ["failed"] * 3 and "failed" not in statuses[3:]
+
+
+def test_a_success_between_failures_starts_the_count_anew(tmp_path: Path) -> None:
+    """Two failures, a success, two failures: never three in a row, so the run finishes."""
+    trainer = Trainer(_config(), tmp_path / "run")
+    trainer.open_run_dir(fresh=True)
+    calls = _failing(trainer, [True, True, False, True, True])
+    trainer.run()
+    assert trainer.finished() and calls[0] >= 6
+    assert trainer.totals.failed == 4
+
+
+def test_a_limit_of_one_stops_at_the_first_failure(tmp_path: Path) -> None:
+    """max_failed_in_a_row = 1: the first failed execution stops the run."""
+    trainer = Trainer(_config(limit=1), tmp_path / "run")
+    trainer.open_run_dir(fresh=True)
+    _failing(trainer, [True])
+    with pytest.raises(RunStoppedError) as err:
+        trainer.run()
+    assert err.value.failures == 1
+
+
+@pytest.mark.parametrize("value", [0, 2.5, "3", True])
+def test_a_bad_limit_is_named(value: object) -> None:
+    """train.max_failed_in_a_row must be an integer in [1, 1000]."""
+    with pytest.raises(ConfigError) as err:
+        RunConfig.from_mapping({"train": {"max_failed_in_a_row": value}}, "run.toml")
+    assert err.value.key == "train.max_failed_in_a_row"
+
+
+def test_the_cli_prints_the_stop_in_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """`bagbot train` whose executions all fail: exit 2, one line with the count and how to resume."""
+    from bagbot.sim.world import SimWorld
+
+    def lost(self, plan):
+        raise DriverConnectionError("127.0.0.1:30200", "connection lost")
+
+    monkeypatch.setattr(SimWorld, "execute", lost)
+    cfg = tmp_path / "run.toml"
+    cfg.write_text('[sim]\nobserver = "oracle"\n[train]\nmax_failed_in_a_row = 2\n')
+    run = tmp_path / "run"
+    code = main(["train", "--config", str(cfg), "--run-dir", str(run)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2
+    assert len(err) == 1, err
+    assert "2 executions in a row failed" in err[0]
+    assert err[0].endswith(f"; continue with: bagbot train --resume {run}")
+    assert len(read_log(run / LOG_NAME).records) == 2
+
+
+def test_a_killed_run_resumes_with_its_failures_in_a_row(tmp_path: Path) -> None:
+    """Two failures, killed, resumed: the next failure is the third in a row and stops the run, as unbroken."""
+    run = tmp_path / "run"
+    trainer = Trainer(_config(), run)
+    trainer.open_run_dir(fresh=True)
+    _failing(trainer, [True, True])
+    trainer.run(max_records=2)  # stands for the kill: both records are checkpointed
+    resumed = open_resume(run).trainer
+    assert resumed.failed_in_a_row == 2
+    _failing(resumed, [True])
+    with pytest.raises(RunStoppedError):
+        resumed.run()
+    # a stopped run resumes with the count anew (the operator fixed the cause)
+    assert open_resume(run).trainer.failed_in_a_row == 0
+
+
+def test_the_operators_no_is_logged_but_not_counted(tmp_path: Path) -> None:
+    """Declined motions (OperatorDeclinedError) are failed records flagged declined; they never stop the run."""
+    from bagbot.real_world import OperatorDeclinedError
+
+    trainer = Trainer(_config(limit=1), tmp_path / "run")
+    trainer.open_run_dir(fresh=True)
+    real, calls = trainer.world.execute, [0]
+
+    def execute(plan):
+        calls[0] += 1
+        if calls[0] <= 3:
+            raise OperatorDeclinedError("motion")
+        return real(plan)
+
+    trainer.world.execute = execute
+    trainer.run()
+    records = read_log(tmp_path / "run" / LOG_NAME).records
+    declined = [r for r in records if r.get("declined")]
+    assert len(declined) == 3 and all(r["status"] == "failed" for r in declined)
+    assert trainer.finished()
+
+
+def test_failures_in_a_row_reads_the_logs_end() -> None:
+    """Trailing failed records count; unreadable set-ups and declines are skipped; anything else ends the row."""
+    rows = [
+        {"status": "failed"},
+        {"status": "executed"},
+        {"status": "failed"},
+        {"status": "unobservable"},
+        {"status": "failed", "declined": True},
+        {"status": "failed"},
+    ]
+    assert failures_in_a_row(rows) == 2
+    assert failures_in_a_row(rows[:2]) == 0
+    assert failures_in_a_row([]) == 0
+
+
+def test_a_diverged_set_up_is_a_failed_try_and_the_next_one_is_taken(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    """A set-up raising PhysicsDivergedError is logged and tried again; an unmarked error is raised at once."""
+    from bagbot.physics.errors import PhysicsDivergedError
+
+    trainer = Trainer(_config(), tmp_path / "run")
+    trainer.open_run_dir(fresh=True)
+    real, calls = trainer.world.reset, [0]
+
+    def reset(seed=None, start_step=1):
+        calls[0] += 1
+        if calls[0] == 1:
+            raise PhysicsDivergedError("a bad velocity", 33, "bag_5", 0.4, 0.002)
+        return real(seed=seed, start_step=start_step)
+
+    trainer.world.reset = reset
+    trainer.loop.prepare()
+    with caplog.at_level("WARNING", logger="bagbot.run_parts"):
+        record = trainer.step()
+    assert record["setup_tries"] == 2 and record["status"] != "failed"
+    assert any("set-up 1 of step 1 failed" in r.message for r in caplog.records)
+
+    def broken(seed=None, start_step=1):
+        raise ConfigError("[sim]", "broken", "sim.bag")
+
+    trainer.world.reset = broken
+    with pytest.raises(ConfigError):
+        trainer.step()
+
+
+def test_an_experiment_row_that_stops_names_itself(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """In `bagbot experiment`, a row whose executions keep failing stops the matrix, naming learner, N and seed."""
+    from bagbot import experiments
+    from bagbot.sim.world import SimWorld
+
+    def lost(self, plan):
+        raise DriverConnectionError("127.0.0.1:30200", "connection lost")
+
+    monkeypatch.setattr(SimWorld, "execute", lost)
+    base = _config().to_dict()
+    with pytest.raises(RunStoppedError) as err:
+        experiments._train_eval((base, "pi-learning", 1, 4, ()))
+    e = err.value
+    assert e.row == "experiment row pi-learning, 1 steps per state, seed 4"
+    assert str(e).startswith(e.row + ": training stopped: 3 executions")
