@@ -1,14 +1,19 @@
-"""The physics bag against the run's bag profile: the same width and opening (Table 5).
+"""The physics bag's size: the run's bag profile's width and opening (Table 5).
 
 Perception judges the frames with the profile's areas, so a physics bag of
-another size would be judged by the wrong ones. This module needs no mujoco:
-the world factory runs the check before any world is built (``bagbot
-experiment`` before its first row, for every bag it evaluates on).
+another size would be judged by the wrong ones. ``[physics] bag_width_m`` and
+``bag_opening_m`` left at 0 take the profile's size, so ``--bag bag2`` (and
+``bagbot evaluate RUN --bag bag2``) builds Bag 2's cloth; a value given is
+checked against the profile. This module needs no mujoco: the world factory
+runs the check before any world is built (``bagbot experiment`` before its
+first row, for every bag it evaluates on).
 """
 
 from __future__ import annotations
 
-from bagbot.physics.settings import PhysicsSettings
+import dataclasses
+
+from bagbot.physics.settings import DEFAULT_BAG_SIZE_M, PhysicsSettings
 from perception.profiles import BagProfile
 from plugins.errors import ConfigError
 
@@ -16,13 +21,41 @@ from plugins.errors import ConfigError
 BAG_SIZE_TOLERANCE_M = 0.01
 
 
-def check_bag_size(settings: PhysicsSettings, profile: BagProfile) -> None:
-    """ConfigError unless the modelled bag has the profile's width and mouth (Table 5).
+def sized_for_bag(
+    settings: PhysicsSettings, profile: BagProfile | None
+) -> PhysicsSettings:
+    """``settings`` with the bag's width and opening, m, decided (see module docstring).
 
-    Perception judges the frames with the profile's areas; a physics bag of
-    another size would be judged by the wrong ones. A profile that gives no
-    size (0) is not checked. The model's mouth runs along its width, so a
-    profile whose opening is longer than its width cannot be modelled.
+    A size left at 0 takes the profile's; a profile that gives none (0), or no
+    profile, gives Bag 1's (:data:`DEFAULT_BAG_SIZE_M`). ConfigError (key
+    ``sim.bag``) when the profile cannot be modelled or a given size is not
+    the profile's.
+    """
+    given = (settings.bag_width_m, settings.bag_opening_m)
+    have = (profile.width_m, profile.opening_length_m) if profile else (0.0, 0.0)
+    sized = have[0] > 0 and have[1] > 0
+    if sized:
+        check_bag_size(settings, profile)  # type: ignore[arg-type]
+    source = have if sized else DEFAULT_BAG_SIZE_M
+    width, opening = (g or s for g, s in zip(given, source, strict=True))
+    if opening > width + BAG_SIZE_TOLERANCE_M:  # one given, the other the profile's
+        raise ConfigError(
+            "physics settings",
+            f"the physics bag would be {width:g} m wide with a {opening:g} m "
+            f"opening; expected an opening no longer than the width (it runs "
+            "along it): set both bag_width_m and bag_opening_m, or neither",
+            key="physics.bag_opening_m",
+        )
+    opening = min(opening, width)  # within the tolerance: the whole top edge
+    return dataclasses.replace(settings, bag_width_m=width, bag_opening_m=opening)
+
+
+def check_bag_size(settings: PhysicsSettings, profile: BagProfile) -> None:
+    """ConfigError unless the profile can be modelled and a given size is its (Table 5).
+
+    A profile that gives no size (0) is not checked. The model's mouth runs
+    along its width, so a profile whose opening is longer than its width
+    cannot be modelled. A ``[physics]`` size left at 0 is the profile's.
     """
     width, opening = profile.width_m, profile.opening_length_m
     if width <= 0 or opening <= 0:
@@ -35,14 +68,19 @@ def check_bag_size(settings: PhysicsSettings, profile: BagProfile) -> None:
             "modelled (bag1 and bag2 can)",
             key="sim.bag",
         )
-    if (
-        abs(width - settings.bag_width_m) > BAG_SIZE_TOLERANCE_M
-        or abs(opening - settings.bag_opening_m) > BAG_SIZE_TOLERANCE_M
-    ):
+    wrong = [
+        f"{key} = {value:g}"
+        for key, value, want in (
+            ("bag_width_m", settings.bag_width_m, width),
+            ("bag_opening_m", settings.bag_opening_m, opening),
+        )
+        if value and abs(value - want) > BAG_SIZE_TOLERANCE_M
+    ]
+    if wrong:
         raise ConfigError(
             "physics settings",
             f"bag {profile.name!r} is {width:g} m wide with a {opening:g} m opening, "
-            f"the physics bag {settings.bag_width_m:g} m with {settings.bag_opening_m:g} m: "
-            f"set [physics] bag_width_m = {width:g} and bag_opening_m = {opening:g}",
+            f"but [physics] sets {' and '.join(wrong)}: leave bag_width_m and "
+            "bag_opening_m out (0: the bag's own size) or set them to the bag's",
             key="sim.bag",
         )

@@ -66,7 +66,7 @@ def check_physics_config(config: Any) -> None:
     if importlib.util.find_spec("mujoco") is None:
         raise PhysicsUnavailableError()
     from bagbot.physics import ensure_gl_backend
-    from bagbot.physics.bag_size import check_bag_size
+    from bagbot.physics.bag_size import sized_for_bag
     from bagbot.physics.settings import PhysicsSettings
     from perception.profiles import load_profile
 
@@ -75,4 +75,4 @@ def check_physics_config(config: Any) -> None:
     physics_cell(settings)
     sim = getattr(config, "sim", None)
     if sim is not None:
-        check_bag_size(settings, load_profile(sim.bag))
+        sized_for_bag(settings, load_profile(sim.bag))

@@ -203,7 +203,14 @@ def build_xml(
     )
     # resting bodies (the settled bag, the cube) sleep until something touches
     # them: a settled cloth costs nothing while the arm moves elsewhere
-    ET.SubElement(option, "flag", sleep="enable" if settings.sleep else "disable")
+    # no auto-reset: MuJoCo would put an unstable state back to the initial one
+    # and go on, mid-plan; CellSim.step raises PhysicsDivergedError instead
+    ET.SubElement(
+        option,
+        "flag",
+        sleep="enable" if settings.sleep else "disable",
+        autoreset="disable",
+    )
     ET.SubElement(root, "size", memory="256M")  # a folded cloth makes many contacts
     visual = ET.SubElement(root, "visual")
     ET.SubElement(

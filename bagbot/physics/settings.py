@@ -14,7 +14,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from plugins.checks import Section, check_choice, check_number
+from plugins.checks import Section, check_choice, check_number, number_problem
 from plugins.errors import ConfigError
 
 #: Range of every number: (low, high, integer). The one place they are decided.
@@ -32,9 +32,9 @@ BOUNDS: dict[str, tuple[float, float, bool]] = {
     "cube_size_m": (0.01, 0.2, False),
     "cube_mass_kg": (0.001, 10.0, False),
     "cube_friction": (0.0, 10.0, False),
-    "bag_width_m": (0.05, 1.0, False),
+    "bag_width_m": (0.05, 1.0, False),  # or 0: the bag profile's
     "bag_length_m": (0.05, 1.0, False),
-    "bag_opening_m": (0.02, 1.0, False),
+    "bag_opening_m": (0.02, 1.0, False),  # or 0: the bag profile's
     "bag_mass_kg": (0.001, 5.0, False),
     "cloth_radius_m": (0.0005, 0.02, False),
     "cloth_friction": (0.0, 10.0, False),
@@ -53,8 +53,19 @@ BOUNDS: dict[str, tuple[float, float, bool]] = {
     "solver_iterations": (1, 1000, True),
     "sleep_tolerance": (0.0, 1.0, False),
 }
+#: Sizes that 0 leaves to the run's bag profile (:mod:`bagbot.physics.bag_size`).
+PROFILE_SIZES = ("bag_width_m", "bag_opening_m")
+#: The bag's (width, opening), m, when neither ``[physics]`` nor the profile gives
+#: one: Bag 1 of Table 5.
+DEFAULT_BAG_SIZE_M = (0.35, 0.30)
 #: The switches (true / false).
-SWITCHES = ("self_collision", "cloth_self_friction", "vertex_table_contact", "sleep")
+SWITCHES = (
+    "self_collision",
+    "cloth_self_friction",
+    "vertex_table_contact",
+    "sleep",
+    "reuse_setups",
+)
 #: MuJoCo's constraint solvers the world may use (PGS does not take the cloth).
 SOLVERS = ("cg", "newton")
 #: MuJoCo's integrators the world may use: bending elasticity needs "discrete".
@@ -78,7 +89,9 @@ class PhysicsSettings(Section):
         gripper_move_s: Time the world gives the fingers to open or close, s.
         cube_size_m, cube_mass_kg, cube_friction: The object (its friction is
             also its contact pair's with the table).
-        bag_width_m, bag_length_m, bag_opening_m: The flat bag (Bag 1 of Table 5).
+        bag_width_m, bag_length_m, bag_opening_m: The flat bag, m. Width and
+            opening at 0 (the default) are the run's bag profile's (Table 5; Bag
+            1: 0.35 and 0.30); a value given must be the profile's, within 1 cm.
         bag_grid: Vertices across the width and along the length of each panel.
         bag_mass_kg: Mass of the whole bag.
         cloth_radius_m: Collision radius (half the thickness) of the cloth.
@@ -132,6 +145,10 @@ class PhysicsSettings(Section):
             ``"2f85"``), its mount, the table plane and margins. "" (the
             default): the default cell. A relative path is read from the
             current folder and kept absolute (the run directory records it so).
+        reuse_setups: Make the opened bag of steps 3 and 4 once, centred, and
+            turn and shift it to each episode's pose (true, the default; the
+            table is flat and the same everywhere), instead of opening the
+            mouth again at every set-up (false).
     """
 
     SECTION = "physics"
@@ -148,9 +165,9 @@ class PhysicsSettings(Section):
     cube_size_m: float = 0.05
     cube_mass_kg: float = 0.1
     cube_friction: float = 0.8
-    bag_width_m: float = 0.35
+    bag_width_m: float = 0.0
     bag_length_m: float = 0.34
-    bag_opening_m: float = 0.30
+    bag_opening_m: float = 0.0
     bag_grid: tuple[int, int] = (9, 9)
     bag_mass_kg: float = 0.06
     cloth_radius_m: float = 0.004
@@ -174,6 +191,7 @@ class PhysicsSettings(Section):
     sleep: bool = True
     sleep_tolerance: float = 0.001
     cell_config: str = ""
+    reuse_setups: bool = True
 
     def __post_init__(self) -> None:
         if not isinstance(self.cell_config, str):
@@ -188,9 +206,18 @@ class PhysicsSettings(Section):
             absolute = str(Path(self.cell_config).expanduser().absolute())
             object.__setattr__(self, "cell_config", absolute)
         for name, (low, high, integer) in BOUNDS.items():
-            check_number(
-                SOURCE, f"physics.{name}", getattr(self, name), low, high, integer
-            )
+            value = getattr(self, name)
+            if name in PROFILE_SIZES:
+                if type(value) in (int, float) and value == 0:
+                    continue  # the bag profile's
+                problem = number_problem(value, low, high, integer)
+                if problem:
+                    raise ConfigError(
+                        SOURCE,
+                        f"{value!r} is not {problem}, nor 0 (the bag profile's)",
+                        key=f"physics.{name}",
+                    )
+            check_number(SOURCE, f"physics.{name}", value, low, high, integer)
         for name in SWITCHES:
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(
@@ -222,7 +249,7 @@ class PhysicsSettings(Section):
                 key="physics.bag_grid",
             )
         object.__setattr__(self, "bag_grid", (int(grid[0]), int(grid[1])))
-        if self.bag_opening_m > self.bag_width_m:
+        if 0 < self.bag_width_m < self.bag_opening_m:
             raise ConfigError(
                 SOURCE,
                 f"{self.bag_opening_m!r} is wider than the bag ({self.bag_width_m!r} m)",

@@ -16,6 +16,8 @@ from numpy.typing import NDArray
 
 from bagbot.physics import ensure_gl_backend
 from bagbot.physics.bag import BagMesh, bag_mesh
+from bagbot.physics.bag_size import sized_for_bag
+from bagbot.physics.errors import PhysicsDivergedError
 from bagbot.physics.scene import FINGER_HITS_WELDED, ROBOT_HITS, VERTEX_BIT, build_xml
 from bagbot.physics.settings import PhysicsSettings
 from motion.cell import Cell
@@ -35,6 +37,22 @@ AIR_DENSITY_KG_M3 = 1.2
 #: Vertices slower than this, m/s, take no drag: MuJoCo keeps a body with an applied
 #: force awake, and at 1 cm/s the drag is 2.4e-5 of a vertex's weight at ``air_drag`` 1.
 DRAG_MIN_SPEED_M_S = 0.01
+#: MuJoCo's warnings after which the state is not physics any more: a NaN, Inf or
+#: huge value (its lastinfo the degree of freedom), or constraints dropped for
+#: want of memory (the cloth would fall through what it no longer touches).
+UNSTABLE = {
+    "mjWARN_BADCTRL": "a bad actuator command (NaN, Inf or huge)",
+    "mjWARN_BADQPOS": "a bad position (NaN, Inf or huge)",
+    "mjWARN_BADQVEL": "a bad velocity (NaN, Inf or huge)",
+    "mjWARN_BADQACC": "a bad acceleration (NaN, Inf or huge)",
+    "mjWARN_CONTACTFULL": "the contact buffer full (contacts dropped)",
+    "mjWARN_CNSTRFULL": "the constraint buffer full (constraints dropped)",
+}
+
+
+def _log_mujoco_warning(message: str) -> None:
+    """MuJoCo's warnings go to this module's logger, not to a file in the working folder."""
+    log.warning("MuJoCo: %s", message.strip())
 
 
 @dataclass(frozen=True)
@@ -63,10 +81,14 @@ class CellSim:
         ensure_gl_backend()
         import mujoco
 
+        # MuJoCo's own handler prints and appends to MUJOCO_LOG.TXT in the
+        # working folder; the project logs instead (and raises, see step)
+        mujoco.set_mju_user_warning(_log_mujoco_warning)
         self.mujoco = mujoco
         self.cell = cell
         self.camera = camera
-        self.settings = settings or PhysicsSettings()
+        # sizes left to a profile and no profile here: Bag 1's
+        self.settings = sized_for_bag(settings or PhysicsSettings(), None)
         s = self.settings
         self.bag: BagMesh | None = (
             bag_mesh(
@@ -166,6 +188,9 @@ class CellSim:
             )
             self.hand_body = m.body("setup_hand").id
             self.hand_mocap = int(m.body_mocapid[self.hand_body])
+        self._unstable_codes = np.array(
+            [int(getattr(mujoco.mjtWarning, name)) for name in UNSTABLE]
+        )
         self.qpos0 = self.data.qpos.copy()
         self.time_s = 0.0
         self.steps = 0
@@ -207,14 +232,49 @@ class CellSim:
 
     # ------------------------------------------------------------ time
     def step(self, n: int = 1) -> None:
-        """Advance ``n`` physics steps (the cloth's air drag set before each)."""
+        """Advance ``n`` physics steps (the cloth's air drag set before each).
+
+        Raises PhysicsDivergedError when MuJoCo found the state unstable (NaN,
+        Inf or a huge value) or dropped constraints for want of memory; the
+        state stays broken until :meth:`reset`.
+        """
         drag = self.bag is not None and self.settings.air_drag > 0.0
-        for _ in range(int(n)):
-            if drag:
-                self._air_drag()
-            self.mujoco.mj_step(self.model, self.data)
-        self.steps += int(n)
+        counts, codes = self.data.warning.number, self._unstable_codes
+        try:
+            for _ in range(int(n)):
+                if drag:
+                    self._air_drag()
+                self.mujoco.mj_step(self.model, self.data)
+                self.steps += 1
+                if counts[codes].any():  # each step: the first bad one is named
+                    self._raise_unstable()
+        finally:
+            self.time_s = float(self.data.time)
+
+    def _raise_unstable(self) -> None:
+        """PhysicsDivergedError for the warning of :data:`UNSTABLE` MuJoCo raised."""
         self.time_s = float(self.data.time)
+        for name, problem in UNSTABLE.items():
+            stat = self.data.warning[int(getattr(self.mujoco.mjtWarning, name))]
+            if stat.number:
+                index = int(stat.lastinfo)
+                if name.endswith("FULL"):
+                    where = ""
+                elif name == "mjWARN_BADCTRL":  # its index is the actuator's
+                    where = f"actuator {self.model.actuator(index).name}"
+                else:
+                    where = self._dof_body(index)
+                raise PhysicsDivergedError(
+                    problem, index, where, self.time_s, float(self.model.opt.timestep)
+                )
+
+    def _dof_body(self, dof: int) -> str:
+        """The name of the body that degree of freedom ``dof`` moves ("" when out of range)."""
+        m = self.model
+        if not 0 <= dof < m.nv:
+            return ""
+        body = m.body(int(m.dof_bodyid[dof]))
+        return body.name or f"body {body.id}"
 
     def steps_for(self, seconds: float) -> int:
         """Physics steps covering ``seconds`` of simulated time (at least 1)."""
@@ -259,16 +319,28 @@ class CellSim:
         """(V, 3) cloth vertex positions, base frame, metres."""
         return self.data.xpos[self.bag_bodies].copy()
 
-    def set_bag_offsets(self, offsets_m: NDArray[np.float64]) -> None:
-        """Place the cloth at rest shape + ``offsets_m`` (V, 3), at rest."""
+    def set_bag_offsets(
+        self,
+        offsets_m: NDArray[np.float64],
+        velocities_m_s: NDArray[np.float64] | None = None,
+    ) -> None:
+        """Place the cloth at rest shape + ``offsets_m`` (V, 3), m; at rest, or moving at ``velocities_m_s`` (V, 3)."""
         self.wake()
         n = len(self.bag_bodies)
         a = self.bag_qpos0
         self.data.qpos[a : a + 3 * n] = np.asarray(offsets_m, dtype=float).ravel()
-        self.data.qvel[
-            self.model.jnt_dofadr[self.model.body_jntadr[self.bag_bodies[0]]] :
-        ][: 3 * n] = 0.0
+        v = self.bag_dof0
+        self.data.qvel[v : v + 3 * n] = (
+            0.0
+            if velocities_m_s is None
+            else np.asarray(velocities_m_s, dtype=float).ravel()
+        )
         self.forward()
+
+    def bag_velocities(self) -> NDArray[np.float64]:
+        """(V, 3) cloth vertex velocities, base frame, m/s."""
+        v = self.bag_dof0
+        return self.data.qvel[v : v + 3 * len(self.bag_bodies)].reshape(-1, 3).copy()
 
     def forward(self) -> None:
         """Recompute every derived quantity, sleeping bodies' included.

@@ -21,6 +21,7 @@ bag at a random position (+-``position_range_m``) and yaw (+-``yaw_range_rad``):
 
 from __future__ import annotations
 
+import json
 import logging
 from dataclasses import dataclass, field
 from typing import Any
@@ -29,7 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from bagbot.physics.bag import folded_offsets
-from bagbot.physics.bag_size import check_bag_size
+from bagbot.physics.bag_size import sized_for_bag
 from bagbot.physics.camera import PhysicsCamera
 from bagbot.physics.driver import PhysicsDriver
 from bagbot.physics.settings import PhysicsSettings
@@ -42,7 +43,7 @@ from motion.plan import Plan
 from perception.frames import RGBDFrame
 from perception.geometry import CameraModel, default_camera
 from perception.profiles import BagProfile, load_profile
-from plugins.errors import InvalidValueError, StateFileError
+from plugins.errors import ConfigError, InvalidValueError, StateFileError
 
 log = logging.getLogger(__name__)
 
@@ -72,6 +73,12 @@ class PhysicsOutcome:
         }
 
 
+def _yaw_matrix(yaw_rad: float) -> NDArray[np.float64]:
+    """(3, 3) rotation by ``yaw_rad`` about the vertical (a bag's pose on the table)."""
+    c, s = np.cos(yaw_rad), np.sin(yaw_rad)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
 class PhysicsWorld:
     """The MuJoCo cell (see module docstring)."""
 
@@ -90,9 +97,10 @@ class PhysicsWorld:
         yaw_range_rad: float = 0.35,
         fold_range_m: tuple[float, float] = (0.02, 0.06),
     ) -> None:
-        self.settings = settings or PhysicsSettings()
         self.camera = camera or default_camera()
         self.profile = profile or load_profile(bag)
+        # the bag's size is the profile's unless [physics] gives it (checked)
+        self.settings = sized_for_bag(settings or PhysicsSettings(), self.profile)
         self.cell = cell or Cell()
         self.table_z_m = float(self.cell.table_z_m)
         self.table_center_m = (float(table_center_m[0]), float(table_center_m[1]))
@@ -108,7 +116,6 @@ class PhysicsWorld:
                 "fold_range_m", fold_range_m, "0 <= lo <= hi <= 0.08 m"
             )
         self.fold_range_m = (lo, hi)
-        check_bag_size(self.settings, self.profile)
         origin = (*self.table_center_m, self.table_z_m)
         self.sim = CellSim(self.cell, self.camera, self.settings, bag_origin_m=origin)
         self.model = RobotModel.load(self.cell)
@@ -123,6 +130,8 @@ class PhysicsWorld:
         self.start_step = 1
         self.pose: dict[str, float] = {}
         self.last_outcome: PhysicsOutcome | None = None
+        # the opened set-ups of steps 3 and 4, made once (_opened_set_ups)
+        self._opened: dict[int, tuple[NDArray, NDArray]] = {}
         self.reset(start_step=2)  # the cheap set-up; every run resets before it acts
 
     # ---------------------------------------------------------------- set-up
@@ -148,9 +157,7 @@ class PhysicsWorld:
         local = mesh.points_m.copy()
         if start_step == 1:
             local = local + folded_offsets(mesh, fold_v_m, self.settings.cloth_radius_m)
-        c, s = np.cos(yaw_rad), np.sin(yaw_rad)
-        R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-        placed = local @ R.T
+        placed = local @ _yaw_matrix(yaw_rad).T
         placed[:, :2] += shift_m
         return placed - mesh.points_m
 
@@ -249,30 +256,76 @@ class PhysicsWorld:
             raise InvalidValueError("start_step", start_step, "1, 2, 3 or 4")
         if seed is not None:
             self.rng = np.random.default_rng(int(seed))
-        self.sim.reset()
-        self.driver.gripper.weld.release()
-        self.sim.finger_cloth_contacts(True)
-        self.sim.set_fingers(1.0)
         shift, yaw = self._pose()
         # drawn after the pose, so steps 2-4 keep the poses of their seeds
         fold = float(self.rng.uniform(*self.fold_range_m)) if start_step == 1 else 0.0
-        self.sim.set_bag_offsets(self.layout_offsets(start_step, shift, yaw, fold))
+        opened = start_step in (3, 4) and self.settings.reuse_setups
+        if opened and not self._opened:
+            self._opened = self._opened_set_ups()
+        self._clear()
+        if opened:
+            self._place_opened(self._opened[start_step], shift, yaw)
+        else:
+            self.sim.set_bag_offsets(self.layout_offsets(start_step, shift, yaw, fold))
         cx, cy = self.table_center_m[0] + shift[0], self.table_center_m[1] + shift[1]
         half = self.settings.cube_size_m / 2
-        cube = (cx, cy - 0.33, self.table_z_m + half)
-        self.sim.set_cube(cube)
+        self.sim.set_cube((cx, cy - 0.33, self.table_z_m + half))
         self.driver.set_joint_state(self.model.home_q)
-        if start_step in (3, 4):
+        if start_step in (3, 4) and not opened:
             self.open_mouth(yaw)
         if start_step == 4:
             self.sim.set_cube(self.mouth_centre_m(half))
-        self.driver.hold(self.settings.settle_s)
+        if not (opened and start_step == 3):  # a reused step-3 set-up has settled
+            self.driver.hold(self.settings.settle_s)
         self.pose = {"x_m": float(cx), "y_m": float(cy), "yaw_rad": yaw}
         if start_step == 1:
             self.pose["fold_v_m"] = fold
         self.start_step = int(start_step)
         self.episodes += 1
         self.last_outcome = None
+
+    def _clear(self) -> None:
+        """The compiled initial state: no weld, fingers open and touching cloth."""
+        self.sim.reset()
+        self.driver.gripper.weld.release()
+        self.sim.finger_cloth_contacts(True)
+        self.sim.set_fingers(1.0)
+
+    def _opened_set_ups(self) -> dict[int, tuple[NDArray, NDArray]]:
+        """The opened bag made once, centred at yaw 0, per step 3 and 4: (V, 3) positions, velocities.
+
+        Positions are in the bag's frame (its origin the table centre on the
+        table plane, as ``mesh.points_m``), m; step
+        4's is the mouth just opened (its cube goes in next), step 3's the same
+        after the settling. The physics is the same at every pose on the flat
+        table, so :meth:`_place_opened` turns and shifts it to each episode's
+        pose instead of making it again (``[physics] reuse_setups``; 1.4 s of
+        simulated cloth, most of a step-4 training step's CPU).
+        """
+        self._clear()
+        self.sim.set_bag_offsets(self.layout_offsets(3, np.zeros(2), 0.0))
+        half = self.settings.cube_size_m / 2
+        cx, cy = self.table_center_m
+        self.sim.set_cube((cx, cy - 0.33, self.table_z_m + half))
+        self.driver.set_joint_state(self.model.home_q)
+        self.open_mouth(0.0)
+        origin = np.array([*self.table_center_m, self.table_z_m])  # the bag's frame
+        made = {4: (self.sim.bag_positions() - origin, self.sim.bag_velocities())}
+        self.driver.hold(self.settings.settle_s)
+        made[3] = (self.sim.bag_positions() - origin, self.sim.bag_velocities())
+        return made
+
+    def _place_opened(
+        self, made: tuple[NDArray, NDArray], shift_m: NDArray, yaw_rad: float
+    ) -> None:
+        """Put :meth:`_opened_set_ups`'s bag at a pose: turned by ``yaw_rad``, shifted by ``shift_m``."""
+        mesh = self.sim.bag
+        assert mesh is not None
+        positions, velocities = made
+        turn = _yaw_matrix(yaw_rad)
+        placed = positions @ turn.T
+        placed[:, :2] += shift_m
+        self.sim.set_bag_offsets(placed - mesh.points_m, velocities @ turn.T)
 
     # ---------------------------------------------------------------- World
     def observe(self) -> RGBDFrame:
@@ -319,21 +372,51 @@ class PhysicsWorld:
 
     # ---------------------------------------------------------------- resume
     def state_dict(self) -> dict[str, Any]:
-        """The generator and the counts; the physics state is re-set at the next set-up."""
+        """The generator, the counts and the cell; the physics state is re-set at the next set-up."""
         return {
             "rng": self.rng.bit_generator.state,
             "frame_count": self.frame_count,
             "episodes": self.episodes,
+            "cell": self._cell_fields(),
         }
 
+    def _cell_fields(self) -> dict[str, Any]:
+        """The cell's fields as a checkpoint holds them (JSON's lists for tuples)."""
+        return json.loads(json.dumps(self.cell.to_dict()))
+
+    def _check_same_cell(self, saved: Any) -> None:
+        """ConfigError naming physics.cell_config when the run started on another cell."""
+        if not isinstance(saved, dict):
+            raise StateFileError("<world state>", f"cell {saved!r} is not a table")
+        now = self._cell_fields()
+        # only the fields the checkpoint has: one a later version adds is no change
+        changed = [
+            f"{key} {saved[key]!r} -> {now.get(key)!r}"
+            for key in sorted(saved)
+            if saved[key] != now.get(key)
+        ]
+        if changed:
+            path = self.settings.cell_config or "(none: the default cell)"
+            raise ConfigError(
+                "[physics]",
+                f"the run started on another cell than {path} gives now: "
+                f"{'; '.join(changed)}; restore that cell or start a new run",
+                key="physics.cell_config",
+            )
+
     def load_state_dict(self, data: dict[str, Any]) -> None:
-        """Restore :meth:`state_dict`; anything else is a StateFileError."""
-        extra = set(data) - {"rng", "frame_count", "episodes"}
+        """Restore :meth:`state_dict`; another cell is a ConfigError, anything else a StateFileError.
+
+        A state without a cell (saved before the world recorded it) is taken.
+        """
+        extra = set(data) - {"rng", "frame_count", "episodes", "cell"}
         if extra:
             raise StateFileError(
                 "<world state>",
                 f"not a mujoco world state: unknown keys {sorted(extra)}",
             )
+        if "cell" in data:
+            self._check_same_cell(data["cell"])
         try:
             rng = np.random.default_rng()
             rng.bit_generator.state = data["rng"]

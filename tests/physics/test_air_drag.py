@@ -91,7 +91,7 @@ def test_a_dropped_bag_falls_slower_with_air_than_without() -> None:
         sim.step(sim.steps_for(0.3))
         speeds[cd] = -float(bag_velocity(sim)[:, 2].mean())
     assert speeds[0.0] == pytest.approx(9.81 * 0.3, rel=0.02)
-    s = PhysicsSettings()
+    s = sim.settings  # the sizes decided (Bag 1's)
     terminal = np.sqrt(
         s.bag_mass_kg
         * 9.81

@@ -85,3 +85,39 @@ def test_the_world_is_registered_and_keeps_the_protocol(world: PhysicsWorld) -> 
     assert "mujoco" in default_plugins().worlds
     assert isinstance(world, World)
     assert world.info()["world"] == "mujoco"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("step", [3, 4])
+def test_a_reused_opened_set_up_is_the_one_made_at_that_pose(
+    world: PhysicsWorld, step: int
+) -> None:
+    """[physics] reuse_setups: turned and shifted, the opened bag is within mm of one opened there, and in the same state."""
+    import dataclasses
+
+    import numpy as np
+
+    made = PhysicsWorld(
+        settings=dataclasses.replace(world.settings, reuse_setups=False), seed=3
+    )
+    try:
+        for seed in (20, 21):
+            got = []
+            for w in (world, made):
+                w.reset(seed=seed, start_step=step)
+                got.append(
+                    (
+                        w.sim.bag_positions(),
+                        w.sim.cube_position(),
+                        w.truth().state,
+                        perceive(w).state,
+                    )
+                )
+            (bag_a, cube_a, *states_a), (bag_b, cube_b, *states_b) = got
+            assert states_a == states_b, (seed, states_a, states_b)
+            apart = np.linalg.norm(bag_a - bag_b, axis=1)
+            assert np.median(apart) < 0.005, (seed, np.median(apart))
+            assert np.linalg.norm(cube_a - cube_b) < 0.005
+    finally:
+        made.close()
+    assert world.settings.reuse_setups and step in world._opened

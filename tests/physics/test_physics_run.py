@@ -4,8 +4,9 @@ Issue 14, item 6, and DESIGN.md invariant 4 on the physics world: `bagbot
 train --world mujoco` SIGKILLed after its second record and resumed holds the
 same records and learner as the run left alone (each step starts from the
 set-up of its state, so the physics state needs no checkpoint), and `bagbot
-evaluate` reads the run and prints its table. One step per state: about 230 s
-of CPU in all (the two runs and a one-attempt evaluation).
+evaluate` reads the run and prints its table, on its own bag and on Bag 2.
+One step per state: about 300 s of CPU in all (the two runs and two
+one-attempt evaluations).
 """
 
 from __future__ import annotations
@@ -80,3 +81,6 @@ def test_a_killed_mujoco_run_resumes_to_the_unbroken_one_and_evaluates(
     out = capsys.readouterr().out
     for row in ("step 1", "step 4", "from step 1"):
         assert row in out, out
+    # on another bag: the world sizes its cloth to Bag 2's profile
+    assert main(["evaluate", str(killed), "--attempts", "1", "--bag", "bag2"]) == 0
+    assert "on mujoco (bag2)" in capsys.readouterr().out

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import dataclasses
 
+import numpy as np
 import pytest
 
 from bagbot.cli.main import main
 from bagbot.config import RunConfig
-from bagbot.physics.settings import BOUNDS, SWITCHES, PhysicsSettings
-from plugins.errors import ConfigError
+from bagbot.physics.settings import BOUNDS, PROFILE_SIZES, SWITCHES, PhysicsSettings
+from plugins.errors import ConfigError, StateFileError
 
 TOML = """
 world = "mujoco"
@@ -69,7 +70,8 @@ def test_no_physics_section_gives_the_defaults() -> None:
         ("air_drag", 5.0, "[0, 3]"),
         ("table_friction", -0.1, "[0, 10]"),
         ("air_drag", float("inf"), "a finite number"),
-        ("bag_opening_m", 0.5, "wider than the bag"),
+        ("bag_width_m", 0.01, "[0.05, 1], nor 0 (the bag profile's)"),
+        ("bag_opening_m", False, "a finite number"),
     ],
 )
 def test_a_bad_physics_value_is_named(key: str, value: object, expected: str) -> None:
@@ -79,6 +81,16 @@ def test_a_bad_physics_value_is_named(key: str, value: object, expected: str) ->
     assert err.value.key == f"physics.{key}"
     assert expected in err.value.reason
     assert "run.toml" in str(err.value)
+
+
+def test_an_opening_wider_than_the_bag_is_refused() -> None:
+    """Both sizes given, the opening longer than the width: refused by physics.bag_opening_m."""
+    with pytest.raises(ConfigError) as err:
+        RunConfig.from_mapping(
+            {"physics": {"bag_width_m": 0.3, "bag_opening_m": 0.5}}, "run.toml"
+        )
+    assert err.value.key == "physics.bag_opening_m"
+    assert "wider than the bag" in err.value.reason
 
 
 def test_bending_under_the_implicit_integrator_is_refused() -> None:
@@ -110,7 +122,11 @@ def test_every_setting_has_a_range_or_is_a_switch() -> None:
         "cell_config",
     }
     for name, (low, high, _) in BOUNDS.items():
-        assert low <= getattr(PhysicsSettings(), name) <= high, name
+        value = getattr(PhysicsSettings(), name)
+        if name in PROFILE_SIZES:
+            assert value == 0, name  # the bag profile's
+            continue
+        assert low <= value <= high, name
 
 
 def test_the_cli_refuses_a_bad_physics_value_in_one_line(tmp_path, capsys) -> None:
@@ -174,41 +190,49 @@ def test_bending_elasticity_reaches_the_model() -> None:
 @pytest.mark.parametrize(
     ("bag", "physics", "expected"),
     [
-        ("bag1", {}, None),
-        ("bag2", {}, "set [physics] bag_width_m = 0.25 and bag_opening_m = 0.25"),
-        ("bag2", {"bag_width_m": 0.25, "bag_opening_m": 0.25}, None),
+        ("bag1", {}, (0.35, 0.30)),
+        ("bag2", {}, (0.25, 0.25)),
+        ("bag2", {"bag_width_m": 0.25, "bag_opening_m": 0.25}, (0.25, 0.25)),
+        ("bag2", {"bag_opening_m": 0.245}, (0.25, 0.245)),
+        ("bag2", {"bag_width_m": 0.35}, "sets bag_width_m = 0.35: leave"),
+        ("bag1", {"bag_opening_m": 0.25}, "sets bag_opening_m = 0.25: leave"),
         ("bag3", {}, "cannot be modelled"),
     ],
 )
-def test_the_physics_bag_must_have_the_profiles_size(
-    bag: str, physics: dict, expected: str | None
+def test_the_physics_bag_takes_the_profiles_size(
+    bag: str, physics: dict, expected: tuple[float, float] | str
 ) -> None:
-    """A profile's width and opening (Table 5) against the modelled bag: refused by sim.bag with the fix."""
+    """Sizes left at 0 are the profile's (Table 5); a given one must be it, or sim.bag is refused with the fix."""
     pytest.importorskip(
         "mujoco", reason="the [physics] extra (mujoco) is not installed"
     )
-    from bagbot.physics.bag_size import check_bag_size
+    from bagbot.physics.bag_size import sized_for_bag
     from perception.profiles import load_profile
 
     settings = PhysicsSettings(**physics)
-    if expected is None:
-        check_bag_size(settings, load_profile(bag))
+    if isinstance(expected, tuple):
+        sized = sized_for_bag(settings, load_profile(bag))
+        assert (sized.bag_width_m, sized.bag_opening_m) == pytest.approx(expected)
         return
     with pytest.raises(ConfigError) as err:
-        check_bag_size(settings, load_profile(bag))
+        sized_for_bag(settings, load_profile(bag))
     assert err.value.key == "sim.bag" and expected in err.value.reason
 
 
 def test_a_profile_without_a_size_is_not_checked() -> None:
-    """A TOML profile that gives no width or opening (0) is taken as it is."""
+    """A TOML profile that gives no width or opening (0) is taken as it is: Bag 1's cloth, or [physics]'s."""
     pytest.importorskip(
         "mujoco", reason="the [physics] extra (mujoco) is not installed"
     )
-    from bagbot.physics.bag_size import check_bag_size
+    from bagbot.physics.bag_size import sized_for_bag
     from perception.profiles import load_profile
 
     sizeless = dataclasses.replace(load_profile("bag2"), width_m=0.0)
-    check_bag_size(PhysicsSettings(), sizeless)
+    sized = sized_for_bag(PhysicsSettings(), sizeless)
+    assert (sized.bag_width_m, sized.bag_opening_m) == (0.35, 0.30)
+    given = PhysicsSettings(bag_width_m=0.5, bag_opening_m=0.4)
+    sized = sized_for_bag(given, sizeless)
+    assert (sized.bag_width_m, sized.bag_opening_m) == (0.5, 0.4)
 
 
 def test_train_on_bag3_is_refused_before_a_run_directory(tmp_path, capsys) -> None:
@@ -298,3 +322,78 @@ def test_an_experiment_on_the_physics_world_checks_every_bag_before_any_row(
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "sim.bag" in err[0] and "bag3" in err[0], err
     assert not out.exists()
+
+
+def test_the_world_for_bag2_builds_bag2s_cloth() -> None:
+    """`--bag bag2` with no size in [physics]: the world's cloth is Bag 2's 25 cm, and its info says so."""
+    pytest.importorskip(
+        "mujoco", reason="the [physics] extra (mujoco) is not installed"
+    )
+    from bagbot.physics.world import PhysicsWorld
+
+    world = PhysicsWorld(bag="bag2")
+    try:
+        mesh = world.sim.bag
+        assert mesh is not None and mesh.width_m == pytest.approx(0.25)
+        assert np.ptp(mesh.points_m[:, 0]) == pytest.approx(0.25)  # across, m
+        settings = world.info()["settings"]
+        assert (settings["bag_width_m"], settings["bag_opening_m"]) == (0.25, 0.25)
+    finally:
+        world.close()
+
+
+def test_a_resumed_world_refuses_another_cell_by_name() -> None:
+    """The world state holds the cell: a changed field is a ConfigError naming physics.cell_config; the same cell loads."""
+    pytest.importorskip(
+        "mujoco", reason="the [physics] extra (mujoco) is not installed"
+    )
+    import json
+
+    from bagbot.physics.world import PhysicsWorld
+
+    world = PhysicsWorld()
+    try:
+        saved = json.loads(json.dumps(world.state_dict()))  # as a checkpoint holds it
+        world.load_state_dict(saved)
+        older = {k: v for k, v in saved.items() if k != "cell"}
+        world.load_state_dict(older)  # saved before the world recorded its cell
+        saved["cell"]["table_margin_m"] = 0.015
+        saved["cell"]["gripper"] = "2f85"
+        with pytest.raises(ConfigError) as err:
+            world.load_state_dict(saved)
+        assert err.value.key == "physics.cell_config"
+        assert "gripper '2f85' -> '3f'" in err.value.reason
+        assert "table_margin_m 0.015 -> 0.03" in err.value.reason
+        saved["cell"] = "3f"
+        with pytest.raises(StateFileError):
+            world.load_state_dict(saved)
+    finally:
+        world.close()
+
+
+@pytest.mark.parametrize("table_z_m", [0.0, -0.05])
+def test_a_reused_set_up_is_placed_in_the_bags_frame(
+    table_z_m: float, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """With the opening and settling skipped, the reused step-3 bag is the flat layout at the pose, on any table height."""
+    pytest.importorskip(
+        "mujoco", reason="the [physics] extra (mujoco) is not installed"
+    )
+    from bagbot.physics.world import PhysicsWorld
+    from motion.cell import Cell
+
+    world = PhysicsWorld(cell=Cell(table_z_m=table_z_m))
+    try:
+        # geometry only: what is made once is the flat layout itself
+        monkeypatch.setattr(world, "open_mouth", lambda yaw_rad: None)
+        monkeypatch.setattr(world.driver, "hold", lambda seconds: None)
+        world.reset(seed=7, start_step=3)
+        shift = np.array([world.pose["x_m"], world.pose["y_m"]]) - world.table_center_m
+        sim = world.sim
+        n = len(sim.bag_bodies)
+        offsets = sim.data.qpos[sim.bag_qpos0 : sim.bag_qpos0 + 3 * n].reshape(-1, 3)
+        want = world.layout_offsets(3, shift, world.pose["yaw_rad"])
+        assert np.allclose(offsets, want, atol=1e-9)
+        assert sim.bag_positions()[:, 2].min() > table_z_m  # on the table, not in it
+    finally:
+        world.close()
