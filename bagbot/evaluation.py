@@ -49,6 +49,18 @@ class EvalResult:
         }
 
 
+def _check_run_state(world: Any, state: dict[str, Any]) -> None:
+    """The world's own check that it stands for the trained run's; closed on a refusal."""
+    check = getattr(world, "check_run_state", None)
+    if check is None:
+        return
+    try:
+        check(state)
+    except BaseException:
+        world.close()
+        raise
+
+
 class Evaluator:
     """Greedy evaluation of a trained learner on a fresh world."""
 
@@ -59,13 +71,22 @@ class Evaluator:
         plugins: Any = None,
         world: Any = None,
         on_attempt: Callable[[dict[str, Any]], None] | None = None,
+        run_world_state: dict[str, Any] | None = None,
     ) -> None:
+        """Build the world (unless given) and the loop; check the learner's action cap.
+
+        ``run_world_state``: the trained run's saved world state (its
+        checkpoint's), which a world with ``check_run_state`` checks it can
+        stand for (the physics world: the same cell).
+        """
         self.config = config
         self.learner = learner
         seed = config.train.seed + config.eval.seed_offset
         cap, who = learner_cap(learner), f"the learner {config.train.learner!r}"
         check_before_world(config, cap, who)
         self.world = world if world is not None else make_world(config, seed, plugins)
+        if world is None and run_world_state is not None:
+            _check_run_state(self.world, run_world_state)
         self.loop = Loop(config, self.world)
         check_with_world(
             config, self.loop.observer, cap, who, self.world if world is None else None

@@ -8,10 +8,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 from pathlib import Path
 from typing import Any
 
 from bagbot import evaluation
+from bagbot.checkpoint import load_checkpoint
 from bagbot.cli.run_options import (
     add_real_options,
     add_run_options,
@@ -28,6 +30,8 @@ from bagbot.run_dir import LEARNER_NAME, check_directory, load_run_config
 from bagbot.run_lock import RunLock
 from learners.persistence import from_document, load_learner
 from plugins.errors import StateFileError
+
+log = logging.getLogger(__name__)
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -87,6 +91,7 @@ def _evaluate(args: argparse.Namespace, run_dir: Path) -> int:
             "evaluate uses the run directory's config; change it with flags",
         )
     learner = _load_learner(learner_path, args.learner_param)
+    run_world_state = run_world_state_for(run_dir, config)
     total = config.eval.attempts * 6
     with progress_bar(interactive(args), total, "evaluating") as update:
         result = evaluation.evaluate(
@@ -96,6 +101,7 @@ def _evaluate(args: argparse.Namespace, run_dir: Path) -> int:
                 advance=1,
                 info=f"{a['kind']} {a['step']}: {'ok' if a['success'] else 'fail'}",
             ),
+            run_world_state=run_world_state,
         )
     data = {"run_dir": str(run_dir), "bag": config.sim.bag, **result.to_dict()}
     if args.json:
@@ -108,6 +114,22 @@ def _evaluate(args: argparse.Namespace, run_dir: Path) -> int:
     print("  ".join(f"step {s}: {v}/{k}" for s, v in result.per_step.items()))
     print("  ".join(f"from step {s}: {v}/{k}" for s, v in result.from_step.items()))
     return 0
+
+
+def run_world_state_for(run_dir: Path, config: Any) -> dict[str, Any] | None:
+    """The run's saved world state, for ``config``'s world to check it is the run's (its cell).
+
+    None when ``config`` names another world than the run's (``--world``: the
+    user's choice), or (logged) when the run has no readable checkpoint.
+    """
+    if config.world != load_run_config(run_dir).world:
+        return None
+    try:
+        state = load_checkpoint(run_dir).get("world")
+    except StateFileError as exc:
+        log.warning("the run's world is not checked against this one: %s", exc)
+        return None
+    return state if isinstance(state, dict) else None
 
 
 def _load_learner(path: Path, given: list[str] | None) -> Any:

@@ -384,6 +384,16 @@ class PhysicsWorld:
         """The cell's fields as a checkpoint holds them (JSON's lists for tuples)."""
         return json.loads(json.dumps(self.cell.to_dict()))
 
+    def check_run_state(self, state: Any) -> None:
+        """ConfigError when the run that saved ``state`` (its checkpoint's world) had another cell.
+
+        ``bagbot evaluate`` calls it: the run directory records the cell config's
+        path, and the file may have changed since. A state without a cell (saved
+        before the world recorded it) is taken.
+        """
+        if isinstance(state, dict) and "cell" in state:
+            self._check_same_cell(state["cell"])
+
     def _check_same_cell(self, saved: Any) -> None:
         """ConfigError naming physics.cell_config when the run started on another cell."""
         if not isinstance(saved, dict):

@@ -11,6 +11,7 @@ one-attempt evaluations).
 
 from __future__ import annotations
 
+import json
 import signal
 import subprocess
 import sys
@@ -84,3 +85,11 @@ def test_a_killed_mujoco_run_resumes_to_the_unbroken_one_and_evaluates(
     # on another bag: the world sizes its cloth to Bag 2's profile
     assert main(["evaluate", str(killed), "--attempts", "1", "--bag", "bag2"]) == 0
     assert "on mujoco (bag2)" in capsys.readouterr().out
+    # a run trained on another cell (its checkpoint's world says so): refused
+    checkpoint = killed / "checkpoint.json"
+    document = json.loads(checkpoint.read_text())
+    document["world"]["cell"]["gripper"] = "2f85"
+    checkpoint.write_text(json.dumps(document))
+    assert main(["evaluate", str(killed), "--attempts", "1"]) == 2
+    err_line = capsys.readouterr().err
+    assert "physics.cell_config" in err_line and "gripper '2f85'" in err_line

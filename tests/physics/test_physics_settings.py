@@ -343,7 +343,7 @@ def test_the_world_for_bag2_builds_bag2s_cloth() -> None:
 
 
 def test_a_resumed_world_refuses_another_cell_by_name() -> None:
-    """The world state holds the cell: a changed field is a ConfigError naming physics.cell_config; the same cell loads."""
+    """The world state holds the cell: a changed field is a ConfigError naming physics.cell_config (resume and evaluate); the same cell loads."""
     pytest.importorskip(
         "mujoco", reason="the [physics] extra (mujoco) is not installed"
     )
@@ -364,6 +364,10 @@ def test_a_resumed_world_refuses_another_cell_by_name() -> None:
         assert err.value.key == "physics.cell_config"
         assert "gripper '2f85' -> '3f'" in err.value.reason
         assert "table_margin_m 0.015 -> 0.03" in err.value.reason
+        # bagbot evaluate's check of the run's checkpoint: the same refusal
+        world.check_run_state(older)
+        with pytest.raises(ConfigError, match="gripper '2f85' -> '3f'"):
+            world.check_run_state(saved)
         saved["cell"] = "3f"
         with pytest.raises(StateFileError):
             world.load_state_dict(saved)
