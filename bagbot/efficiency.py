@@ -105,7 +105,8 @@ def run_sample_efficiency(
         wins = [
             r["eval"]["from_step"]["1"] / attempts
             for r in summary["runs"]
-            if r["learner"] == row.learner
+            if "stopped" not in r  # a stopped run has no evaluation
+            and r["learner"] == row.learner
             and r["steps_per_state"] == row.steps_per_state
         ]
         mean, se = mean_and_se(wins)

@@ -175,9 +175,19 @@ def _train_eval(
     trainer = training.Trainer(config)
     try:
         summary = trainer.run()
-    except RunStoppedError as exc:  # the matrix stops; the message names the row
+    except RunStoppedError as exc:
+        # the row is left out of the tables; the matrix's other rows go on
         row = f"experiment row {learner}, {steps} steps per state, seed {seed}"
-        raise RunStoppedError("", exc.failures, exc.last_message, row) from None
+        named = RunStoppedError("", exc.failures, exc.limit, exc.last_message, row)
+        log.warning("%s", named)
+        return {
+            "learner": learner,
+            "steps_per_state": steps,
+            "seed": seed,
+            "stopped": str(named),
+            "bags": {},
+            "wall_s": time.perf_counter() - t0,
+        }
     result = evaluation.evaluate(config, trainer.learner)
     out: dict[str, Any] = {
         "learner": learner,
@@ -205,12 +215,13 @@ def aggregate(runs: list[dict[str, Any]], rows: list[Row]) -> dict[str, Any]:
     """Means over seeds per row: Table 2-4 figures, curves; Table 5 per bag."""
     table: dict[str, Any] = {}
     for row in rows:
-        mine = [
+        theirs = [
             r
             for r in runs
             if r["learner"] == row.learner
             and r["steps_per_state"] == row.steps_per_state
         ]
+        mine = [r for r in theirs if "stopped" not in r]  # a stopped run has no table
         if not mine:
             continue
         states = ("s0", "s1", "s2", "s3")
@@ -233,6 +244,7 @@ def aggregate(runs: list[dict[str, Any]], rows: list[Row]) -> dict[str, Any]:
             "learner": row.learner,
             "steps_per_state": row.steps_per_state,
             "seeds": len(mine),
+            "stopped_seeds": len(theirs) - len(mine),
             "total_reward": sum(rewards),
             "reward_per_step": rewards,
             "training_steps": _mean([r["train"]["steps"] for r in mine]),
@@ -269,7 +281,11 @@ def run_paper(
     on_done: Callable[[dict[str, Any], int, int], None] | None = None,
     executor: Executor | None = None,
 ) -> dict[str, Any]:
-    """Run the matrix; returns ``{"rows", "bags", "runs", "settings"}``.
+    """Run the matrix; returns ``{"rows", "bags", "runs", "stopped", "settings"}``.
+
+    A run that ``train.max_failed_in_a_row`` stopped is in ``"runs"`` with its
+    message under ``"stopped"`` (also listed in ``"stopped"``), not in the
+    tables; the matrix's other runs go on.
 
     ``executor`` runs the (row, seed) tasks (default: ``LocalExecutor(jobs)``).
     """
@@ -300,7 +316,9 @@ def run_paper(
     runs = executor.map(_train_eval, tasks, on_done)
     summary = aggregate(runs, rows)
     summary["unavailable"] = unavailable
+    summary["stopped"] = [r["stopped"] for r in runs if "stopped" in r]
     summary["settings"] = {
+        "world": base.world,
         "seeds": list(seeds),
         "rows": [r.label for r in rows],
         "bags": list(bags),

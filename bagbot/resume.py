@@ -44,7 +44,7 @@ from bagbot.runlog import (
     read_log,
 )
 from bagbot.training import Position, Progress, Totals, Trainer, failures_in_a_row
-from plugins.errors import BagbotError, StateFileError
+from plugins.errors import BagbotError, ConfigError, StateFileError
 
 log = logging.getLogger(__name__)
 
@@ -104,6 +104,8 @@ def _restore(trainer: Trainer, checkpoint: dict[str, Any], path: Path) -> None:
     for part, target in (("learner", trainer.learner), ("world", trainer.world)):
         try:
             target.load_state_dict(checkpoint[part])
+        except ConfigError:
+            raise  # the config no longer fits the run (the physics cell): named by key
         except BagbotError as exc:
             raise StateFileError(str(path), f"{part} state refused: {exc}") from None
         except Exception as exc:  # a plugin learner or world may raise anything
@@ -150,10 +152,10 @@ def open_resume(
         trainer = Trainer(config, run_dir, plugins, gate, progress)
         if checkpoint is not None:
             _restore(trainer, checkpoint, run_dir / CHECKPOINT_NAME)
-            # failures in a row go on from the log, unless they stopped the run
+            # failures in a row go on from the log; each stop (at every multiple
+            # of the limit) started the count anew, as in the unbroken run
             row = failures_in_a_row(read_log(log_path).records[:records])
-            stopped = row >= config.train.max_failed_in_a_row
-            trainer.failed_in_a_row = 0 if stopped else row
+            trainer.failed_in_a_row = row % config.train.max_failed_in_a_row
         # Everything was checked: from here on the run directory changes.
         remove_stale_temporaries(run_dir)
         if not (run_dir / META_NAME).exists():

@@ -55,19 +55,21 @@ class RunStoppedError(BagbotError):
     Attributes:
         path: The run directory ("" for a run without one).
         failures: How many executions in a row failed.
+        limit: The run's ``train.max_failed_in_a_row``.
         last_message: The last failure's message.
         row: Which run of a ``bagbot experiment`` stopped ("" outside one).
     """
 
     def __init__(
-        self, path: str, failures: int, last_message: str, row: str = ""
+        self, path: str, failures: int, limit: int, last_message: str, row: str = ""
     ) -> None:
         self.path = path
         self.failures = int(failures)
+        self.limit = int(limit)
         self.last_message = last_message
         self.row = row
         where = f"{row}: " if row else ""
         super().__init__(
             f"{where}training stopped: {failures} executions in a row failed "
-            f"(train.max_failed_in_a_row = {failures}); the last: {last_message}"
+            f"(train.max_failed_in_a_row = {limit}); the last: {last_message}"
         )

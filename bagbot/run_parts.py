@@ -111,6 +111,24 @@ def reward_scales(world: Any) -> task.RewardScales:
     return task.RewardScales(p.bag_area_max_m2, p.opening_area_max_m2)
 
 
+def reset_world(world: Any, start_step: int) -> int:
+    """``world.reset(start_step=...)``, again after an error marked ``set_up_again``; the tries used.
+
+    The episodes schedule's set-up (the per-state one counts such an error
+    among its :func:`set_up_step` tries). The last of :data:`SETUP_TRIES` is raised.
+    """
+    for tries in range(1, SETUP_TRIES + 1):
+        try:
+            world.reset(start_step=start_step)
+        except BagbotError as exc:
+            if not getattr(exc, "set_up_again", False) or tries == SETUP_TRIES:
+                raise
+            log.warning("set-up %d of step %d failed: %s", tries, start_step, exc)
+            continue
+        return tries
+    raise AssertionError("unreachable: the last try returns or raises")
+
+
 def set_up_step(
     world: Any,
     loop: Loop,

@@ -45,6 +45,7 @@ from bagbot.run_parts import (
     infeasible_reward,
     make_learner,
     make_world,
+    reset_world,
     reward_scales,
     robot_time_s,
     set_up_step,
@@ -156,7 +157,7 @@ class Trainer:
             obs, setup_tries = set_up_step(self.world, self.loop, start_step, timings)
         else:
             if not self.position.in_episode:
-                self.world.reset(start_step=1)
+                reset_world(self.world, start_step=1)  # again if the set-up diverged
                 self.position.in_episode = True
                 self.position.episode_actions = 0
             obs = self.loop.observe(timings)
@@ -204,7 +205,9 @@ class Trainer:
                 self.failed_in_a_row += 1
             if self.failed_in_a_row >= c.max_failed_in_a_row:
                 where = str(self.run_dir) if self.run_dir is not None else ""
-                raise RunStoppedError(where, self.failed_in_a_row, result.message)
+                raise RunStoppedError(
+                    where, self.failed_in_a_row, c.max_failed_in_a_row, result.message
+                )
             return record
         self.failed_in_a_row = 0
         if result.status == INFEASIBLE:

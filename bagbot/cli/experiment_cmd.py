@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +28,7 @@ from bagbot.cli.run_options import (
     progress_bar,
     quiet_refused_plans,
 )
+from bagbot.cli.train_cmd import EXIT_STOPPED
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -95,8 +97,12 @@ def run_matrix(
     with progress_bar(interactive(args), total, "experiment") as update:
 
         def done(run: dict[str, Any], k: int, n: int) -> None:
-            ev = run["eval"]
-            info = f"{run['learner']}({run['steps_per_state']}) seed {run['seed']}: from step 1 {ev['from_step']['1']}/{ev['attempts']}"
+            who = f"{run['learner']}({run['steps_per_state']}) seed {run['seed']}"
+            if "stopped" in run:
+                info = f"{who}: stopped"
+            else:
+                ev = run["eval"]
+                info = f"{who}: from step 1 {ev['from_step']['1']}/{ev['attempts']}"
             update(advance=1, info=info)
 
         return experiments.run_paper(
@@ -133,15 +139,18 @@ def run(args: argparse.Namespace) -> int:
                 },
                 "bags": summary["bags"],
                 "unavailable": summary["unavailable"],
+                "stopped": summary["stopped"],
                 "settings": summary["settings"],
             }
         )
-        return 0
+        return EXIT_STOPPED if summary["stopped"] else 0
     s = summary["settings"]
     print(
-        f"bagbot experiment paper on the sim world: {len(s['seeds'])} seed(s), {s['attempts']} attempts, "
+        f"bagbot experiment paper on the {s['world']} world: {len(s['seeds'])} seed(s), {s['attempts']} attempts, "
         f"planning={s['planning']}, observer={s['observer']} ({s['wall_s']:.0f} s)\n"
     )
     print(report.all_tables(summary))
     print(f"\nwrote {files['summary']} and {files['figure']}")
-    return 0
+    for message in summary["stopped"]:  # left out of the tables: said last, on stderr
+        print(f"bagbot: error: {message}; not in the tables", file=sys.stderr)
+    return EXIT_STOPPED if summary["stopped"] else 0

@@ -13,7 +13,12 @@ from __future__ import annotations
 
 import dataclasses
 
-from bagbot.physics.settings import DEFAULT_BAG_SIZE_M, PhysicsSettings
+from bagbot.physics.settings import (
+    BOUNDS,
+    DEFAULT_BAG_SIZE_M,
+    PROFILE_SIZES,
+    PhysicsSettings,
+)
 from perception.profiles import BagProfile
 from plugins.errors import ConfigError
 
@@ -26,17 +31,20 @@ def sized_for_bag(
 ) -> PhysicsSettings:
     """``settings`` with the bag's width and opening, m, decided (see module docstring).
 
-    A size left at 0 takes the profile's; a profile that gives none (0), or no
-    profile, gives Bag 1's (:data:`DEFAULT_BAG_SIZE_M`). ConfigError (key
-    ``sim.bag``) when the profile cannot be modelled or a given size is not
-    the profile's.
+    A size left at 0 takes the profile's; one the profile does not give (0),
+    or no profile, is Bag 1's (:data:`DEFAULT_BAG_SIZE_M`). ConfigError (key
+    ``sim.bag``) when the profile cannot be modelled, its size is out of the
+    model's range, or a given size is not the profile's.
     """
     given = (settings.bag_width_m, settings.bag_opening_m)
     have = (profile.width_m, profile.opening_length_m) if profile else (0.0, 0.0)
-    sized = have[0] > 0 and have[1] > 0
-    if sized:
-        check_bag_size(settings, profile)  # type: ignore[arg-type]
-    source = have if sized else DEFAULT_BAG_SIZE_M
+    if profile is not None:
+        check_bag_size(settings, profile)
+        _check_in_range(profile, given, have)
+    # field by field: a profile that gives only its width keeps it
+    source = tuple(
+        h if h > 0 else d for h, d in zip(have, DEFAULT_BAG_SIZE_M, strict=True)
+    )
     width, opening = (g or s for g, s in zip(given, source, strict=True))
     if opening > width + BAG_SIZE_TOLERANCE_M:  # one given, the other the profile's
         raise ConfigError(
@@ -50,17 +58,30 @@ def sized_for_bag(
     return dataclasses.replace(settings, bag_width_m=width, bag_opening_m=opening)
 
 
+def _check_in_range(
+    profile: BagProfile, given: tuple[float, float], have: tuple[float, float]
+) -> None:
+    """ConfigError (``sim.bag``) when a size the profile decides is outside ``[physics]``'s range for it."""
+    for key, g, h in zip(PROFILE_SIZES, given, have, strict=True):
+        low, high, _ = BOUNDS[key]
+        if not g and h > 0 and not low <= h <= high:
+            raise ConfigError(
+                "physics settings",
+                f"bag {profile.name!r} gives {key} = {h:g}; the physics bag takes "
+                f"{low:g} to {high:g} m: use another bag or set physics.{key}",
+                key="sim.bag",
+            )
+
+
 def check_bag_size(settings: PhysicsSettings, profile: BagProfile) -> None:
     """ConfigError unless the profile can be modelled and a given size is its (Table 5).
 
-    A profile that gives no size (0) is not checked. The model's mouth runs
-    along its width, so a profile whose opening is longer than its width
+    A size the profile does not give (0) is not checked. The model's mouth
+    runs along its width, so a profile whose opening is longer than its width
     cannot be modelled. A ``[physics]`` size left at 0 is the profile's.
     """
     width, opening = profile.width_m, profile.opening_length_m
-    if width <= 0 or opening <= 0:
-        return
-    if opening > width + BAG_SIZE_TOLERANCE_M:
+    if width > 0 and opening > width + BAG_SIZE_TOLERANCE_M:
         raise ConfigError(
             "physics settings",
             f"bag {profile.name!r} has a {opening:g} m opening along a {width:g} m "
@@ -74,12 +95,13 @@ def check_bag_size(settings: PhysicsSettings, profile: BagProfile) -> None:
             ("bag_width_m", settings.bag_width_m, width),
             ("bag_opening_m", settings.bag_opening_m, opening),
         )
-        if value and abs(value - want) > BAG_SIZE_TOLERANCE_M
+        if value and want > 0 and abs(value - want) > BAG_SIZE_TOLERANCE_M
     ]
     if wrong:
         raise ConfigError(
             "physics settings",
-            f"bag {profile.name!r} is {width:g} m wide with a {opening:g} m opening, "
+            f"bag {profile.name!r} is {width:g} m wide with a {opening:g} m opening "
+            "(0: not given), "
             f"but [physics] sets {' and '.join(wrong)}: leave bag_width_m and "
             "bag_opening_m out (0: the bag's own size) or set them to the bag's",
             key="sim.bag",

@@ -43,10 +43,13 @@ class PhysicsDivergedError(BagbotError):
 
     Attributes:
         problem: What MuJoCo found ("a bad velocity", "the contact buffer full", ...).
-        index: MuJoCo's detail: the degree of freedom (the actuator for a bad
-            command), or the count asked for.
-        where: The body of that degree of freedom, or "actuator <name>" ("" when
+        index: MuJoCo's detail: the degree of freedom (a bad velocity or
+            acceleration), the position coordinate (a bad position), the
+            actuator (a bad command), or the count asked for.
+        where: The body that coordinate moves, or "actuator <name>" ("" when
             it names none).
+        index_of: What ``index`` counts ("degree of freedom", "position
+            coordinate").
         time_s: Simulated time of the step, seconds.
         timestep_s: The physics step (``physics.timestep_s``), seconds.
     """
@@ -55,9 +58,16 @@ class PhysicsDivergedError(BagbotError):
     set_up_again = True
 
     def __init__(
-        self, problem: str, index: int, where: str, time_s: float, timestep_s: float
+        self,
+        problem: str,
+        index: int,
+        where: str,
+        time_s: float,
+        timestep_s: float,
+        index_of: str = "degree of freedom",
     ) -> None:
         self.problem = problem
+        self.index_of = index_of
         self.index = int(index)
         self.where = where
         self.time_s = float(time_s)
@@ -65,7 +75,7 @@ class PhysicsDivergedError(BagbotError):
         if where.startswith("actuator "):
             at = f" at {where}"
         else:
-            at = f" at degree of freedom {index} ({where})" if where else ""
+            at = f" at {index_of} {index} ({where})" if where else ""
         super().__init__(
             f"the physics became unstable at t = {time_s:.3f} s: {problem}{at}; "
             "the state is not physical and was not kept (lower physics.timestep_s, "

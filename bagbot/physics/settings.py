@@ -10,6 +10,7 @@ A value out of its range is a :class:`~plugins.errors.ConfigError` naming
 from __future__ import annotations
 
 import dataclasses
+import numbers
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -208,7 +209,8 @@ class PhysicsSettings(Section):
         for name, (low, high, integer) in BOUNDS.items():
             value = getattr(self, name)
             if name in PROFILE_SIZES:
-                if type(value) in (int, float) and value == 0:
+                zero = isinstance(value, numbers.Real) and not isinstance(value, bool)
+                if zero and value == 0:
                     continue  # the bag profile's
                 problem = number_problem(value, low, high, integer)
                 if problem:

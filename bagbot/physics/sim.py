@@ -257,16 +257,36 @@ class CellSim:
         for name, problem in UNSTABLE.items():
             stat = self.data.warning[int(getattr(self.mujoco.mjtWarning, name))]
             if stat.number:
-                index = int(stat.lastinfo)
+                index, index_of = int(stat.lastinfo), "degree of freedom"
                 if name.endswith("FULL"):
                     where = ""
                 elif name == "mjWARN_BADCTRL":  # its index is the actuator's
                     where = f"actuator {self.model.actuator(index).name}"
+                elif name == "mjWARN_BADQPOS":  # its index is qpos's, not a dof's
+                    where, index_of = self._qpos_body(index), "position coordinate"
                 else:
                     where = self._dof_body(index)
                 raise PhysicsDivergedError(
-                    problem, index, where, self.time_s, float(self.model.opt.timestep)
+                    problem,
+                    index,
+                    where,
+                    self.time_s,
+                    float(self.model.opt.timestep),
+                    index_of,
                 )
+
+    def _qpos_body(self, coordinate: int) -> str:
+        """The name of the body position coordinate ``coordinate`` moves ("" when out of range).
+
+        A free joint has 7 coordinates and 6 degrees of freedom, so qpos and
+        qvel indices differ after the cube's.
+        """
+        m = self.model
+        if not 0 <= coordinate < m.nq:
+            return ""
+        joint = int(np.searchsorted(m.jnt_qposadr, coordinate, side="right")) - 1
+        body = m.body(int(m.jnt_bodyid[joint]))
+        return body.name or f"body {body.id}"
 
     def _dof_body(self, dof: int) -> str:
         """The name of the body that degree of freedom ``dof`` moves ("" when out of range)."""

@@ -1,4 +1,4 @@
-"""`bagbot evaluate` lets the world check it stands for the trained run's (the checkpoint's world state)."""
+"""`bagbot evaluate` and `--resume` let the world check it stands for the trained run's (the checkpoint's world state)."""
 
 from __future__ import annotations
 
@@ -94,3 +94,23 @@ def test_a_run_without_a_readable_checkpoint_is_evaluated_with_a_warning(
         assert main(["evaluate", str(run), "--attempts", "1"]) == 0
     assert "not checked" in caplog.text
     assert called == []
+
+
+def test_a_world_state_refused_by_config_on_resume_stays_a_config_error(
+    trained: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """--resume: a world refusing its state for the config (the physics cell) raises that ConfigError, key kept, not a damaged-checkpoint error."""
+    import shutil
+
+    from bagbot.resume import open_resume
+
+    run = tmp_path / "copy"
+    shutil.copytree(trained, run)
+
+    def refuse(self: SimWorld, state: object) -> None:
+        raise ConfigError("[physics]", "the run started on another cell", key="k.x")
+
+    monkeypatch.setattr(SimWorld, "load_state_dict", refuse)
+    with pytest.raises(ConfigError) as err:
+        open_resume(run)
+    assert err.value.key == "k.x"

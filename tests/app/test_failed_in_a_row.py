@@ -126,7 +126,12 @@ def test_a_killed_run_resumes_with_its_failures_in_a_row(tmp_path: Path) -> None
     with pytest.raises(RunStoppedError):
         resumed.run()
     # a stopped run resumes with the count anew (the operator fixed the cause)
-    assert open_resume(run).trainer.failed_in_a_row == 0
+    again = open_resume(run).trainer
+    assert again.failed_in_a_row == 0
+    # one more failure after the stop, killed: the next resume is at one, not anew
+    _failing(again, [True])
+    again.run(max_records=1)
+    assert open_resume(run).trainer.failed_in_a_row == 1
 
 
 def test_the_operators_no_is_logged_but_not_counted(tmp_path: Path) -> None:
@@ -197,10 +202,35 @@ def test_a_diverged_set_up_is_a_failed_try_and_the_next_one_is_taken(
         trainer.step()
 
 
-def test_an_experiment_row_that_stops_names_itself(
+def test_the_episodes_schedule_sets_up_again_after_a_diverged_set_up(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    """Schedule = "episodes": a diverged set-up of the episode is logged and made again, as in per-state."""
+    from bagbot.physics.errors import PhysicsDivergedError
+
+    config = _config().replace(train={"schedule": "episodes"})
+    trainer = Trainer(config, tmp_path / "run")
+    trainer.open_run_dir(fresh=True)
+    real, calls = trainer.world.reset, [0]
+
+    def reset(seed=None, start_step=1):
+        calls[0] += 1
+        if calls[0] == 1:
+            raise PhysicsDivergedError("a bad velocity", 33, "bag_5", 0.4, 0.002)
+        return real(seed=seed, start_step=start_step)
+
+    trainer.world.reset = reset
+    trainer.loop.prepare()
+    with caplog.at_level("WARNING", logger="bagbot.run_parts"):
+        record = trainer.step()
+    assert calls[0] == 2 and record["status"] != "failed"
+    assert any("set-up 1 of step 1 failed" in r.message for r in caplog.records)
+
+
+def test_an_experiment_row_that_stops_names_itself_and_is_left_out(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    """In `bagbot experiment`, a row whose executions keep failing stops the matrix, naming learner, N and seed."""
+    """In `bagbot experiment`, a run whose executions keep failing is returned stopped, named by learner, N and seed."""
     from bagbot import experiments
     from bagbot.sim.world import SimWorld
 
@@ -209,8 +239,69 @@ def test_an_experiment_row_that_stops_names_itself(
 
     monkeypatch.setattr(SimWorld, "execute", lost)
     base = _config().to_dict()
-    with pytest.raises(RunStoppedError) as err:
-        experiments._train_eval((base, "pi-learning", 1, 4, ()))
-    e = err.value
-    assert e.row == "experiment row pi-learning, 1 steps per state, seed 4"
-    assert str(e).startswith(e.row + ": training stopped: 3 executions")
+    out = experiments._train_eval((base, "pi-learning", 1, 4, ()))
+    row = "experiment row pi-learning, 1 steps per state, seed 4"
+    assert out["stopped"].startswith(row + ": training stopped: 3 executions")
+    assert "(train.max_failed_in_a_row = 3)" in out["stopped"]
+    assert "eval" not in out and out["seed"] == 4
+
+
+def test_a_stopped_run_is_left_out_of_the_tables_and_the_rest_are_kept() -> None:
+    """aggregate: a row's stopped seed is counted apart; its other seeds make the row's means."""
+    from bagbot.experiments import Row, aggregate
+
+    per_state = {s: {"mean_reward": 0.5} for s in ("s0", "s1", "s2", "s3")}
+    kept = {
+        "learner": "pi-learning",
+        "steps_per_state": 1,
+        "seed": 0,
+        "train": {"per_state": per_state, "steps": 4, "robot_time_s": 60.0},
+        "eval": {
+            "per_step": {str(k): 1 for k in (1, 2, 3, 4)},
+            "from_step": {"1": 1, "2": 0},
+        },
+        "curve": [],
+        "bags": {},
+    }
+    stopped = {
+        "learner": "pi-learning",
+        "steps_per_state": 1,
+        "seed": 1,
+        "stopped": "experiment row pi-learning, 1 steps per state, seed 1: ...",
+        "bags": {},
+    }
+    table = aggregate([kept, stopped], [Row("pi-learning", 1)])["rows"]
+    (entry,) = table.values()
+    assert entry["seeds"] == 1 and entry["stopped_seeds"] == 1
+    assert entry["success_from_step"] == [1, 0]
+    assert aggregate([stopped], [Row("pi-learning", 1)])["rows"] == {}
+
+
+def test_the_experiment_cli_writes_its_tables_and_names_the_stopped_run(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """`bagbot experiment paper` with a run that stops: its outputs are written, one line names the run, exit 2."""
+    import json
+
+    from bagbot.sim.world import SimWorld
+
+    def lost(self, plan):
+        raise DriverConnectionError("127.0.0.1:30200", "connection lost")
+
+    monkeypatch.setattr(SimWorld, "execute", lost)
+    cfg = tmp_path / "run.toml"
+    cfg.write_text('[sim]\nobserver = "oracle"\n')
+    out = tmp_path / "out"
+    argv = ["experiment", "paper", "--config", str(cfg), "--seeds", "1"]
+    argv += ["--budgets", "1", "--learners", "pi-learning", "--bags", ""]
+    code = main([*argv, "--out", str(out)])
+    captured = capsys.readouterr()
+    assert code == 2
+    err = [line for line in captured.err.splitlines() if line.startswith("bagbot:")]
+    assert (
+        len(err) == 1
+        and "experiment row pi-learning, 1 steps per state, seed 0" in err[0]
+    )
+    assert "on the sim world" in captured.out
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["stopped"] and summary["rows"] == {}

@@ -220,7 +220,7 @@ def test_the_physics_bag_takes_the_profiles_size(
 
 
 def test_a_profile_without_a_size_is_not_checked() -> None:
-    """A TOML profile that gives no width or opening (0) is taken as it is: Bag 1's cloth, or [physics]'s."""
+    """A TOML profile that gives no width (0) keeps its opening, with Bag 1's width, or [physics]'s sizes."""
     pytest.importorskip(
         "mujoco", reason="the [physics] extra (mujoco) is not installed"
     )
@@ -229,10 +229,32 @@ def test_a_profile_without_a_size_is_not_checked() -> None:
 
     sizeless = dataclasses.replace(load_profile("bag2"), width_m=0.0)
     sized = sized_for_bag(PhysicsSettings(), sizeless)
-    assert (sized.bag_width_m, sized.bag_opening_m) == (0.35, 0.30)
+    assert (sized.bag_width_m, sized.bag_opening_m) == (0.35, sizeless.opening_length_m)
     given = PhysicsSettings(bag_width_m=0.5, bag_opening_m=0.4)
-    sized = sized_for_bag(given, sizeless)
+    with pytest.raises(ConfigError, match=r"bag_opening_m = 0\.4"):
+        sized_for_bag(given, sizeless)  # the opening it gives is not [physics]'s
+    sized = sized_for_bag(PhysicsSettings(bag_width_m=0.5), sizeless)
+    assert (sized.bag_width_m, sized.bag_opening_m) == (0.5, sizeless.opening_length_m)
+    neither = dataclasses.replace(sizeless, opening_length_m=0.0)
+    sized = sized_for_bag(given, neither)
     assert (sized.bag_width_m, sized.bag_opening_m) == (0.5, 0.4)
+
+
+def test_a_profile_size_out_of_the_models_range_names_the_bag() -> None:
+    """A profile 4 cm wide: refused naming sim.bag and the range, not a physics key the user never set."""
+    pytest.importorskip(
+        "mujoco", reason="the [physics] extra (mujoco) is not installed"
+    )
+    from bagbot.physics.bag_size import sized_for_bag
+    from perception.profiles import load_profile
+
+    tiny = dataclasses.replace(
+        load_profile("bag1"), width_m=0.04, opening_length_m=0.03
+    )
+    with pytest.raises(ConfigError) as err:
+        sized_for_bag(PhysicsSettings(), tiny)
+    assert err.value.key == "sim.bag"
+    assert "bag_width_m = 0.04" in str(err.value) and "0.05 to 1 m" in str(err.value)
 
 
 def test_train_on_bag3_is_refused_before_a_run_directory(tmp_path, capsys) -> None:
@@ -401,3 +423,10 @@ def test_a_reused_set_up_is_placed_in_the_bags_frame(
         assert sim.bag_positions()[:, 2].min() > table_z_m  # on the table, not in it
     finally:
         world.close()
+
+
+def test_a_numpy_zero_size_is_the_profiles() -> None:
+    """bag_width_m = numpy 0.0 (a config built in code) means the profile's size, as 0 does; True is no number."""
+    assert PhysicsSettings(bag_width_m=np.float64(0.0)).bag_width_m == 0.0
+    with pytest.raises(ConfigError, match=r"physics\.bag_width_m"):
+        PhysicsSettings(bag_width_m=True)

@@ -67,6 +67,22 @@ def test_a_nan_velocity_raises_naming_the_cloth_vertex_and_nothing_is_reset(
     assert np.isfinite(sim.data.qpos).all()
 
 
+def test_a_bad_position_names_the_vertex_its_coordinate_moves(sim: CellSim) -> None:
+    """A NaN position: the index is a position coordinate (the cube's free joint has 7, not 6), and the body is that vertex."""
+    sim.reset()
+    m = sim.model
+    body = m.body("bag_7").id
+    coordinate = int(m.jnt_qposadr[m.body_jntadr[body]]) + 2  # vertex 7, z
+    sim.data.qpos[coordinate] = np.nan
+    with pytest.raises(PhysicsDivergedError) as err:
+        sim.step(1)
+    e = err.value
+    assert e.problem.startswith("a bad position") and e.index == coordinate
+    assert e.where == "bag_7" and e.index_of == "position coordinate"
+    assert f"at position coordinate {coordinate} (bag_7)" in str(e)
+    sim.reset()
+
+
 def test_a_huge_arm_velocity_is_caught_too(sim: CellSim) -> None:
     """Not only NaN: a velocity past MuJoCo's limit (1e10) on an arm joint names that link."""
     sim.reset()
@@ -77,7 +93,6 @@ def test_a_huge_arm_velocity_is_caught_too(sim: CellSim) -> None:
     sim.reset()
 
 
-@pytest.mark.slow  # about 40 s: two SCRATCH+DRAG set-ups and executions
 def test_a_nan_command_names_the_actuator(sim: CellSim) -> None:
     """A NaN servo set point: the error names the actuator, not a degree of freedom."""
     sim.reset()
@@ -93,6 +108,7 @@ def test_a_nan_command_names_the_actuator(sim: CellSim) -> None:
     sim.reset()
 
 
+@pytest.mark.slow  # about 40 s: two SCRATCH+DRAG set-ups and executions
 def test_the_loop_logs_a_diverged_execution_as_failed_and_the_next_set_up_runs() -> (
     None
 ):
