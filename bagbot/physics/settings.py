@@ -49,6 +49,7 @@ BOUNDS: dict[str, tuple[float, float, bool]] = {
     "weld_pool": (1, 64, True),
     "weld_reach_m": (0.0, 0.1, False),
     "settle_s": (0.0, 10.0, False),
+    "setup_sleep_s": (0.0, 30.0, False),
     "mouth_lift_m": (0.0, 0.3, False),
     "mouth_pull_m": (0.0, 0.3, False),
     "solver_iterations": (1, 1000, True),
@@ -130,6 +131,9 @@ class PhysicsSettings(Section):
         weld_reach_m: A vertex is held when it touches a fingertip, or lies within
             this of the fingertips' centre and between their heights.
         settle_s: Simulated time the bag rests after a reset or a drop, s.
+        setup_sleep_s: Longest further rest of step 3's opened set-up, s, until
+            MuJoCo puts the bag to sleep (with ``sleep``; 0: none). Asleep, the
+            bag costs next to nothing until the arm brings something to it.
         mouth_lift_m, mouth_pull_m: How high and how far inward the set-up of
             steps 3 and 4 lifts and lays back the top panel's rim, m.
         solver: MuJoCo's constraint solver, "newton" or "cg". CG steps the awake
@@ -185,6 +189,7 @@ class PhysicsSettings(Section):
     weld_pool: int = 12
     weld_reach_m: float = 0.02
     settle_s: float = 0.5
+    setup_sleep_s: float = 6.0
     mouth_lift_m: float = 0.08
     mouth_pull_m: float = 0.05
     solver: str = "newton"

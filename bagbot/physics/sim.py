@@ -177,6 +177,9 @@ class CellSim:
             first = m.body("bag_0")
             self.bag_qpos0 = int(m.jnt_qposadr[first.jntadr[0]])
             self.bag_dof0 = int(m.jnt_dofadr[first.jntadr[0]])
+            # every vertex is a body of its own: a tree each (MuJoCo's islands
+            # put the cloth's trees to sleep together)
+            self.bag_trees = np.unique(m.body_treeid[self.bag_bodies])
             # (V, T) a third of each triangle's force to each of its corners
             tri = self.bag.triangles
             self._corner_share = np.zeros((len(self.bag.points_m), len(tri)))
@@ -361,6 +364,17 @@ class CellSim:
         """(V, 3) cloth vertex velocities, base frame, m/s."""
         v = self.bag_dof0
         return self.data.qvel[v : v + 3 * len(self.bag_bodies)].reshape(-1, 3).copy()
+
+    def bag_asleep(self) -> bool:
+        """Whether MuJoCo has put the cloth to sleep (False without a bag or with sleep off)."""
+        if self.bag is None or not self.settings.sleep:
+            return False
+        return not bool(self.data.tree_awake[self.bag_trees].any())
+
+    def zero_bag_velocities(self) -> None:
+        """Set every cloth vertex's velocity to 0 (a bag MuJoCo found at rest)."""
+        v = self.bag_dof0
+        self.data.qvel[v : v + 3 * len(self.bag_bodies)] = 0.0
 
     def forward(self) -> None:
         """Recompute every derived quantity, sleeping bodies' included.

@@ -277,6 +277,8 @@ class PhysicsWorld:
             self.sim.set_cube(self.mouth_centre_m(half))
         if not (opened and start_step == 3):  # a reused step-3 set-up has settled
             self.driver.hold(self.settings.settle_s)
+        if start_step == 3 and not opened:
+            self._settle_asleep()  # as the reused one was made
         self.pose = {"x_m": float(cx), "y_m": float(cy), "yaw_rad": yaw}
         if start_step == 1:
             self.pose["fold_v_m"] = fold
@@ -297,9 +299,11 @@ class PhysicsWorld:
         Positions are in the bag's frame (its origin the table centre on the
         table plane, as ``mesh.points_m``), m; step
         4's is the mouth just opened (its cube goes in next), step 3's the same
-        after the settling. The physics is the same at every pose on the flat
-        table, so :meth:`_place_opened` turns and shifts it to each episode's
-        pose instead of making it again (``[physics] reuse_setups``; 1.4 s of
+        after the settling and at rest (:meth:`_settle_asleep`: the bag then
+        sleeps a few steps after it is placed, until the arm brings something
+        to it). The physics is the same at every pose on the flat table, so
+        :meth:`_place_opened` turns and shifts it to each episode's pose
+        instead of making it again (``[physics] reuse_setups``; 1.4 s of
         simulated cloth, most of a step-4 training step's CPU).
         """
         self._clear()
@@ -310,10 +314,39 @@ class PhysicsWorld:
         self.driver.set_joint_state(self.model.home_q)
         self.open_mouth(0.0)
         origin = np.array([*self.table_center_m, self.table_z_m])  # the bag's frame
-        made = {4: (self.sim.bag_positions() - origin, self.sim.bag_velocities())}
+        made = {4: self._bag_state(origin)}
         self.driver.hold(self.settings.settle_s)
-        made[3] = (self.sim.bag_positions() - origin, self.sim.bag_velocities())
+        self._settle_asleep()
+        made[3] = self._bag_state(origin)
         return made
+
+    def _bag_state(self, origin_m: NDArray) -> tuple[NDArray, NDArray]:
+        """(V, 3) cloth positions relative to ``origin_m``, m, and velocities, m/s, of the same instant."""
+        self.sim.forward()  # after a step, positions lag the velocities by one step
+        return self.sim.bag_positions() - origin_m, self.sim.bag_velocities()
+
+    def _settle_asleep(self) -> bool:
+        """Hold on (arm still) until the bag sleeps, at most ``physics.setup_sleep_s``; whether it does.
+
+        The opened bag still creeps at 1-2 mm/s after ``settle_s``, just over
+        the sleep tolerance, so it would stay awake through the whole next plan
+        (seven times the CPU of a step asleep). Asleep, it is at rest: its
+        velocities are zeroed.
+        """
+        cap_s = self.settings.setup_sleep_s
+        if not self.settings.sleep or cap_s <= 0:
+            return False
+        chunk_s = 0.01
+        for _ in range(round(cap_s / chunk_s)):
+            if self.sim.bag_asleep():
+                break
+            self.driver.hold(chunk_s)
+        asleep = self.sim.bag_asleep()
+        if asleep:
+            self.sim.zero_bag_velocities()
+        else:
+            log.debug("the opened bag still moves after %.1f s more settling", cap_s)
+        return asleep
 
     def _place_opened(
         self, made: tuple[NDArray, NDArray], shift_m: NDArray, yaw_rad: float

@@ -121,3 +121,21 @@ def test_a_reused_opened_set_up_is_the_one_made_at_that_pose(
     finally:
         made.close()
     assert world.settings.reuse_setups and step in world._opened
+
+
+@pytest.mark.slow  # about 20 s of CPU: the opened set-up made once, placed twice
+def test_the_reused_step_3_set_up_is_made_at_rest_and_sleeps_once_placed(
+    world: PhysicsWorld,
+) -> None:
+    """physics.setup_sleep_s: step 3's opened bag is kept at rest (zero velocities) and sleeps within a few steps at each pose."""
+    import numpy as np
+
+    for seed in (30, 31):
+        world.reset(seed=seed, start_step=3)
+        assert not np.any(world._opened[3][1]), "made at rest"
+        for _ in range(50):
+            world.sim.step(1)
+            if world.sim.bag_asleep():
+                break
+        assert world.sim.bag_asleep(), (seed, np.abs(world.sim.bag_velocities()).max())
+        assert perceive(world).state == TaskState.OPENED
