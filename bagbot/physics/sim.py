@@ -9,6 +9,7 @@ between driver samples, as a robot controller holds its last command).
 from __future__ import annotations
 
 import logging
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -421,12 +422,21 @@ class CellSim:
         """(3,) cube centre, base frame, metres."""
         return self.data.xpos[self.cube_body].copy()
 
-    def set_cube(self, xyz_m: tuple[float, float, float]) -> None:
-        """Put the cube at ``xyz_m``, upright, at rest."""
+    def cube_quaternion(self) -> NDArray[np.float64]:
+        """(4,) the cube's orientation, unit quaternion (w, x, y, z), base frame."""
+        a = self.cube_qpos
+        return self.data.qpos[a + 3 : a + 7].copy()
+
+    def set_cube(
+        self,
+        xyz_m: Sequence[float],
+        quaternion_wxyz: Sequence[float] = (1.0, 0.0, 0.0, 0.0),
+    ) -> None:
+        """Put the cube at ``xyz_m``, m, turned by ``quaternion_wxyz`` (default upright), at rest."""
         self.wake()  # a sleeping body ignores a new position
         a = self.cube_qpos
         self.data.qpos[a : a + 3] = xyz_m
-        self.data.qpos[a + 3 : a + 7] = (1.0, 0.0, 0.0, 0.0)
+        self.data.qpos[a + 3 : a + 7] = quaternion_wxyz
         dof = self.model.jnt_dofadr[self.model.body_jntadr[self.cube_body]]
         self.data.qvel[dof : dof + 6] = 0.0
         self.forward()

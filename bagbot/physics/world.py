@@ -34,6 +34,14 @@ from bagbot.physics.bag_size import sized_for_bag
 from bagbot.physics.camera import PhysicsCamera
 from bagbot.physics.driver import PhysicsDriver
 from bagbot.physics.settings import PhysicsSettings
+from bagbot.physics.setups import (
+    OpenedSetUp,
+    make_opened_set_ups,
+    place,
+    place_cube,
+    settle_asleep,
+    yaw_matrix,
+)
 from bagbot.physics.sim import CellSim
 from bagbot.physics.truth import Truth, true_state
 from motion.cell import Cell
@@ -71,12 +79,6 @@ class PhysicsOutcome:
             "cube_m": [round(v, 4) for v in self.cube_m],
             "bag_top_z_m": round(self.bag_top_z_m, 4),
         }
-
-
-def _yaw_matrix(yaw_rad: float) -> NDArray[np.float64]:
-    """(3, 3) rotation by ``yaw_rad`` about the vertical (a bag's pose on the table)."""
-    c, s = np.cos(yaw_rad), np.sin(yaw_rad)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 class PhysicsWorld:
@@ -130,8 +132,8 @@ class PhysicsWorld:
         self.start_step = 1
         self.pose: dict[str, float] = {}
         self.last_outcome: PhysicsOutcome | None = None
-        # the opened set-ups of steps 3 and 4, made once (_opened_set_ups)
-        self._opened: dict[int, tuple[NDArray, NDArray]] = {}
+        # the opened set-ups of steps 3 and 4, made once (bagbot.physics.setups)
+        self._opened: dict[int, OpenedSetUp] = {}
         self.reset(start_step=2)  # the cheap set-up; every run resets before it acts
 
     # ---------------------------------------------------------------- set-up
@@ -157,7 +159,7 @@ class PhysicsWorld:
         local = mesh.points_m.copy()
         if start_step == 1:
             local = local + folded_offsets(mesh, fold_v_m, self.settings.cloth_radius_m)
-        placed = local @ _yaw_matrix(yaw_rad).T
+        placed = local @ yaw_matrix(yaw_rad).T
         placed[:, :2] += shift_m
         return placed - mesh.points_m
 
@@ -261,10 +263,10 @@ class PhysicsWorld:
         fold = float(self.rng.uniform(*self.fold_range_m)) if start_step == 1 else 0.0
         opened = start_step in (3, 4) and self.settings.reuse_setups
         if opened and not self._opened:
-            self._opened = self._opened_set_ups()
-        self._clear()
+            self._opened = make_opened_set_ups(self)
+        self.clear_cell()
         if opened:
-            self._place_opened(self._opened[start_step], shift, yaw)
+            place(self, self._opened[start_step], shift, yaw)
         else:
             self.sim.set_bag_offsets(self.layout_offsets(start_step, shift, yaw, fold))
         cx, cy = self.table_center_m[0] + shift[0], self.table_center_m[1] + shift[1]
@@ -274,11 +276,14 @@ class PhysicsWorld:
         if start_step in (3, 4) and not opened:
             self.open_mouth(yaw)
         if start_step == 4:
-            self.sim.set_cube(self.mouth_centre_m(half))
-        if not (opened and start_step == 3):  # a reused step-3 set-up has settled
+            if opened:
+                place_cube(self, self._opened[4], shift, yaw)
+            else:
+                self.sim.set_cube(self.mouth_centre_m(half))
+        if not opened:  # a reused set-up was made settled and at rest
             self.driver.hold(self.settings.settle_s)
-        if start_step == 3 and not opened:
-            self._settle_asleep()  # as the reused one was made
+            if start_step in (3, 4):
+                settle_asleep(self)  # as the reused ones were made
         self.pose = {"x_m": float(cx), "y_m": float(cy), "yaw_rad": yaw}
         if start_step == 1:
             self.pose["fold_v_m"] = fold
@@ -286,79 +291,12 @@ class PhysicsWorld:
         self.episodes += 1
         self.last_outcome = None
 
-    def _clear(self) -> None:
+    def clear_cell(self) -> None:
         """The compiled initial state: no weld, fingers open and touching cloth."""
         self.sim.reset()
         self.driver.gripper.weld.release()
         self.sim.finger_cloth_contacts(True)
         self.sim.set_fingers(1.0)
-
-    def _opened_set_ups(self) -> dict[int, tuple[NDArray, NDArray]]:
-        """The opened bag made once, centred at yaw 0, per step 3 and 4: (V, 3) positions, velocities.
-
-        Positions are in the bag's frame (its origin the table centre on the
-        table plane, as ``mesh.points_m``), m; step
-        4's is the mouth just opened (its cube goes in next), step 3's the same
-        after the settling and at rest (:meth:`_settle_asleep`: the bag then
-        sleeps a few steps after it is placed, until the arm brings something
-        to it). The physics is the same at every pose on the flat table, so
-        :meth:`_place_opened` turns and shifts it to each episode's pose
-        instead of making it again (``[physics] reuse_setups``; 1.4 s of
-        simulated cloth, most of a step-4 training step's CPU).
-        """
-        self._clear()
-        self.sim.set_bag_offsets(self.layout_offsets(3, np.zeros(2), 0.0))
-        half = self.settings.cube_size_m / 2
-        cx, cy = self.table_center_m
-        self.sim.set_cube((cx, cy - 0.33, self.table_z_m + half))
-        self.driver.set_joint_state(self.model.home_q)
-        self.open_mouth(0.0)
-        origin = np.array([*self.table_center_m, self.table_z_m])  # the bag's frame
-        made = {4: self._bag_state(origin)}
-        self.driver.hold(self.settings.settle_s)
-        self._settle_asleep()
-        made[3] = self._bag_state(origin)
-        return made
-
-    def _bag_state(self, origin_m: NDArray) -> tuple[NDArray, NDArray]:
-        """(V, 3) cloth positions relative to ``origin_m``, m, and velocities, m/s, of the same instant."""
-        self.sim.forward()  # after a step, positions lag the velocities by one step
-        return self.sim.bag_positions() - origin_m, self.sim.bag_velocities()
-
-    def _settle_asleep(self) -> bool:
-        """Hold on (arm still) until the bag sleeps, at most ``physics.setup_sleep_s``; whether it does.
-
-        The opened bag still creeps at 1-2 mm/s after ``settle_s``, just over
-        the sleep tolerance, so it would stay awake through the whole next plan
-        (seven times the CPU of a step asleep). Asleep, it is at rest: its
-        velocities are zeroed.
-        """
-        cap_s = self.settings.setup_sleep_s
-        if not self.settings.sleep or cap_s <= 0:
-            return False
-        chunk_s = 0.01
-        for _ in range(round(cap_s / chunk_s)):
-            if self.sim.bag_asleep():
-                break
-            self.driver.hold(chunk_s)
-        asleep = self.sim.bag_asleep()
-        if asleep:
-            self.sim.zero_bag_velocities()
-        else:
-            log.debug("the opened bag still moves after %.1f s more settling", cap_s)
-        return asleep
-
-    def _place_opened(
-        self, made: tuple[NDArray, NDArray], shift_m: NDArray, yaw_rad: float
-    ) -> None:
-        """Put :meth:`_opened_set_ups`'s bag at a pose: turned by ``yaw_rad``, shifted by ``shift_m``."""
-        mesh = self.sim.bag
-        assert mesh is not None
-        positions, velocities = made
-        turn = _yaw_matrix(yaw_rad)
-        placed = positions @ turn.T
-        placed[:, :2] += shift_m
-        self.sim.set_bag_offsets(placed - mesh.points_m, velocities @ turn.T)
 
     # ---------------------------------------------------------------- World
     def observe(self) -> RGBDFrame:

@@ -132,7 +132,7 @@ def test_the_reused_step_3_set_up_is_made_at_rest_and_sleeps_once_placed(
 
     for seed in (30, 31):
         world.reset(seed=seed, start_step=3)
-        assert not np.any(world._opened[3][1]), "made at rest"
+        assert not np.any(world._opened[3].velocities_m_s), "made at rest"
         for _ in range(50):
             world.sim.step(1)
             if world.sim.bag_asleep():

@@ -435,16 +435,17 @@ def test_a_numpy_zero_size_is_the_profiles() -> None:
 def test_settling_until_asleep_stops_when_the_bag_sleeps_and_is_off_without_sleep() -> (
     None
 ):
-    """_settle_asleep: a flat bag MuJoCo put to sleep is at rest; sleep off or setup_sleep_s = 0 waits for nothing."""
+    """settle_asleep: a flat bag MuJoCo put to sleep is at rest; sleep off or setup_sleep_s = 0 waits for nothing."""
     pytest.importorskip(
         "mujoco", reason="the [physics] extra (mujoco) is not installed"
     )
+    from bagbot.physics.setups import settle_asleep
     from bagbot.physics.world import PhysicsWorld
 
     world = PhysicsWorld(seed=0)  # step 2's flat bag, settled: asleep
     try:
         before = world.sim.time_s
-        assert world._settle_asleep() and world.sim.time_s == before
+        assert settle_asleep(world) and world.sim.time_s == before
         assert not np.any(world.sim.bag_velocities())
     finally:
         world.close()
@@ -453,6 +454,6 @@ def test_settling_until_asleep_stops_when_the_bag_sleeps_and_is_off_without_slee
         world = PhysicsWorld(settings=settings, seed=0)
         try:
             before = world.sim.time_s
-            assert not world._settle_asleep() and world.sim.time_s == before
+            assert not settle_asleep(world) and world.sim.time_s == before
         finally:
             world.close()

@@ -1,0 +1,179 @@
+"""The opened set-ups of steps 3 and 4, made once per run and placed at each episode's pose.
+
+Opening the mouth is 0.9 s of simulated cloth, and the settling after it
+(until MuJoCo puts the bag to sleep) a few seconds more. The table is flat and
+the same everywhere, so the world opens the bag once, centred at yaw 0, keeps
+the result in the bag's frame (its origin the table centre on the table
+plane, as ``BagMesh.points_m``) and turns and shifts it to each episode's pose
+(``[physics] reuse_setups``). Step 4's set-up carries the cube set into the
+mouth. Both are at rest when MuJoCo found them so (:func:`settle_asleep`): a
+placed one then sleeps within a few steps, and costs next to nothing until the
+arm brings something to it.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from bagbot.physics.settings import PhysicsSettings
+from bagbot.physics.sim import CellSim
+
+log = logging.getLogger(__name__)
+
+
+class PhysicsWorld(Protocol):
+    """What the set-ups use of :class:`bagbot.physics.world.PhysicsWorld` (no import: no cycle)."""
+
+    settings: PhysicsSettings
+    sim: CellSim
+    driver: Any
+    model: Any
+    table_center_m: tuple[float, float]
+    table_z_m: float
+
+    def clear_cell(self) -> None:
+        """Back to the compiled initial state, fingers open."""
+
+    def layout_offsets(
+        self, start_step: int, shift_m: NDArray, yaw_rad: float, fold_v_m: float = 0.0
+    ) -> NDArray[np.float64]:
+        """(V, 3) cloth displacements of a step's laid-out set-up at a pose, m."""
+
+    def open_mouth(self, yaw_rad: float) -> None:
+        """The set-up hand opens the mouth of the bag lying at ``yaw_rad``."""
+
+    def mouth_centre_m(self, lift_m: float = 0.0) -> tuple[float, float, float]:
+        """The labels' centroid, ``lift_m`` above the cloth there, m."""
+
+
+@dataclass(frozen=True)
+class OpenedSetUp:
+    """A made set-up in the bag's frame (yaw 0, no shift).
+
+    Attributes:
+        positions_m: (V, 3) cloth vertex positions relative to the bag's origin, m.
+        velocities_m_s: (V, 3) their velocities, m/s (zero when made at rest).
+        cube_m: (3,) the cube's centre relative to the bag's origin, m; None:
+            the cube is not part of it (step 3's lies aside on the table).
+        cube_quaternion: (4,) the cube's orientation (w, x, y, z), with ``cube_m``.
+    """
+
+    positions_m: NDArray[np.float64]
+    velocities_m_s: NDArray[np.float64]
+    cube_m: NDArray[np.float64] | None = None
+    cube_quaternion: NDArray[np.float64] | None = None
+
+
+def yaw_matrix(yaw_rad: float) -> NDArray[np.float64]:
+    """(3, 3) rotation by ``yaw_rad`` about the vertical (a bag's pose on the table)."""
+    c, s = np.cos(yaw_rad), np.sin(yaw_rad)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def turned_quaternion(
+    quaternion_wxyz: NDArray[np.float64], yaw_rad: float
+) -> NDArray[np.float64]:
+    """(4,) ``quaternion_wxyz`` turned by ``yaw_rad`` about the vertical (the yaw's quaternion times it)."""
+    w, x, y, z = (float(v) for v in quaternion_wxyz)
+    c, s = np.cos(yaw_rad / 2), np.sin(yaw_rad / 2)  # (c, 0, 0, s) * (w, x, y, z)
+    return np.array([c * w - s * z, c * x - s * y, c * y + s * x, c * z + s * w])
+
+
+def bag_origin_m(world: PhysicsWorld) -> NDArray[np.float64]:
+    """(3,) the bag's frame origin in the base frame: the table centre on the table plane, m."""
+    return np.array([*world.table_center_m, world.table_z_m])
+
+
+def bag_state(world: PhysicsWorld) -> tuple[NDArray, NDArray]:
+    """(V, 3) cloth positions in the bag's frame, m, and velocities, m/s, of one instant."""
+    world.sim.forward()  # after a step, positions lag the velocities by one step
+    return world.sim.bag_positions() - bag_origin_m(world), world.sim.bag_velocities()
+
+
+def settle_asleep(world: PhysicsWorld) -> bool:
+    """Hold on (arm still) until the bag sleeps, at most ``physics.setup_sleep_s``; whether it does.
+
+    The opened bag still creeps at 1-2 mm/s after ``settle_s``, just over the
+    sleep tolerance, so it would stay awake through the whole next plan (about
+    thirty times the CPU of a step asleep). Asleep, it is at rest: the cloth's
+    and the cube's velocities are zeroed.
+    """
+    settings, sim = world.settings, world.sim
+    cap_s = settings.setup_sleep_s
+    if not settings.sleep or cap_s <= 0:
+        return False
+    chunk_s = 0.01
+    for _ in range(round(cap_s / chunk_s)):
+        if sim.bag_asleep():
+            break
+        world.driver.hold(chunk_s)
+    asleep = sim.bag_asleep()
+    if asleep:
+        sim.zero_bag_velocities()
+    else:
+        log.debug("the opened bag still moves after %.1f s more settling", cap_s)
+    return asleep
+
+
+def make_opened_set_ups(world: PhysicsWorld) -> dict[int, OpenedSetUp]:
+    """Open the centred bag once: step 3's set-up (settled, at rest) and step 4's (the cube set in, settled).
+
+    Made from the compiled initial state and no random draw, so a resumed run
+    makes the same ones.
+    """
+    half = world.settings.cube_size_m / 2
+    cx, cy = world.table_center_m
+    aside = (cx, cy - 0.33, world.table_z_m + half)
+    world.clear_cell()
+    world.sim.set_bag_offsets(world.layout_offsets(3, np.zeros(2), 0.0))
+    world.sim.set_cube(aside)
+    world.driver.set_joint_state(world.model.home_q)
+    world.open_mouth(0.0)
+    just_opened = OpenedSetUp(*bag_state(world))
+    world.driver.hold(world.settings.settle_s)
+    settle_asleep(world)
+    made = {3: OpenedSetUp(*bag_state(world))}
+    # step 4 as an episode makes it: the just-opened bag, the cube set into the mouth
+    world.clear_cell()
+    place(world, just_opened, np.zeros(2), 0.0)
+    world.sim.set_cube(aside)
+    world.driver.set_joint_state(world.model.home_q)
+    world.sim.set_cube(world.mouth_centre_m(half))
+    world.driver.hold(world.settings.settle_s)
+    settle_asleep(world)
+    positions, velocities = bag_state(world)
+    made[4] = OpenedSetUp(
+        positions,
+        velocities,
+        world.sim.cube_position() - bag_origin_m(world),
+        world.sim.cube_quaternion(),
+    )
+    return made
+
+
+def place(
+    world: PhysicsWorld, made: OpenedSetUp, shift_m: NDArray, yaw_rad: float
+) -> None:
+    """Put a made set-up's bag at a pose: turned by ``yaw_rad`` about the bag's origin, shifted by ``shift_m`` (2,), m."""
+    mesh = world.sim.bag
+    assert mesh is not None
+    turn = yaw_matrix(yaw_rad)
+    placed = made.positions_m @ turn.T
+    placed[:, :2] += shift_m
+    world.sim.set_bag_offsets(placed - mesh.points_m, made.velocities_m_s @ turn.T)
+
+
+def place_cube(
+    world: PhysicsWorld, made: OpenedSetUp, shift_m: NDArray, yaw_rad: float
+) -> None:
+    """Put a made set-up's cube (step 4's) where :func:`place` puts its bag, at rest."""
+    if made.cube_m is None or made.cube_quaternion is None:
+        raise ValueError("this set-up has no cube (only step 4's has)")
+    cube = yaw_matrix(yaw_rad) @ made.cube_m + bag_origin_m(world)
+    cube[:2] += shift_m
+    world.sim.set_cube(cube, turned_quaternion(made.cube_quaternion, yaw_rad))
