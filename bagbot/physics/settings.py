@@ -131,7 +131,7 @@ class PhysicsSettings(Section):
         weld_reach_m: A vertex is held when it touches a fingertip, or lies within
             this of the fingertips' centre and between their heights.
         settle_s: Simulated time the bag rests after a reset or a drop, s.
-        setup_sleep_s: Longest further rest of step 3's opened set-up, s, until
+        setup_sleep_s: Longest further rest of the opened set-ups (steps 3, 4), s, until
             MuJoCo puts the bag to sleep (with ``sleep``; 0: none). Asleep, the
             bag costs next to nothing until the arm brings something to it.
         mouth_lift_m, mouth_pull_m: How high and how far inward the set-up of
