@@ -111,6 +111,23 @@ def reward_scales(world: Any) -> task.RewardScales:
     return task.RewardScales(p.bag_area_max_m2, p.opening_area_max_m2)
 
 
+def _try_reset(world: Any, start_step: int, tries: int) -> bool:
+    """``world.reset``; False (logged) after an error marked ``set_up_again`` short of the last try.
+
+    Such an error (the physics world's
+    :class:`~bagbot.physics.errors.PhysicsDivergedError`) is one that a new
+    set-up may cure; any other, and the last try's, is raised.
+    """
+    try:
+        world.reset(start_step=start_step)
+    except BagbotError as exc:
+        if not getattr(exc, "set_up_again", False) or tries == SETUP_TRIES:
+            raise
+        log.warning("set-up %d of step %d failed: %s", tries, start_step, exc)
+        return False
+    return True
+
+
 def reset_world(world: Any, start_step: int) -> int:
     """``world.reset(start_step=...)``, again after an error marked ``set_up_again``; the tries used.
 
@@ -118,14 +135,8 @@ def reset_world(world: Any, start_step: int) -> int:
     among its :func:`set_up_step` tries). The last of :data:`SETUP_TRIES` is raised.
     """
     for tries in range(1, SETUP_TRIES + 1):
-        try:
-            world.reset(start_step=start_step)
-        except BagbotError as exc:
-            if not getattr(exc, "set_up_again", False) or tries == SETUP_TRIES:
-                raise
-            log.warning("set-up %d of step %d failed: %s", tries, start_step, exc)
-            continue
-        return tries
+        if _try_reset(world, start_step, tries):
+            return tries
     raise AssertionError("unreachable: the last try returns or raises")
 
 
@@ -145,15 +156,8 @@ def set_up_step(
     expected = task.STEP_START_STATE[start_step]
     obs = None
     for tries in range(1, SETUP_TRIES + 1):
-        try:
-            world.reset(start_step=start_step)
-        except BagbotError as exc:
-            # a world's error that a new set-up may cure (a diverged physics)
-            # is a failed try; the last one is raised
-            if not getattr(exc, "set_up_again", False) or tries == SETUP_TRIES:
-                raise
-            log.warning("set-up %d of step %d failed: %s", tries, start_step, exc)
-            continue
+        if not _try_reset(world, start_step, tries):
+            continue  # a diverged set-up: a failed try
         obs = loop.observe(timings)
         if obs.state == expected and action_space(obs) is not None:
             return obs, tries

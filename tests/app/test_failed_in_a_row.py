@@ -39,6 +39,16 @@ def _failing(trainer: Trainer, pattern: list[bool]) -> list[int]:
     return calls
 
 
+def _lose_every_execution(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Every execution of the sim world fails as a lost driver connection."""
+    from bagbot.sim.world import SimWorld
+
+    def lost(self, plan):
+        raise DriverConnectionError("127.0.0.1:30200", "connection lost")
+
+    monkeypatch.setattr(SimWorld, "execute", lost)
+
+
 def test_three_failures_in_a_row_stop_the_run_after_logging_them(
     tmp_path: Path,
 ) -> None:
@@ -95,12 +105,7 @@ def test_the_cli_prints_the_stop_in_one_line(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """`bagbot train` whose executions all fail: exit 2, one line with the count and how to resume."""
-    from bagbot.sim.world import SimWorld
-
-    def lost(self, plan):
-        raise DriverConnectionError("127.0.0.1:30200", "connection lost")
-
-    monkeypatch.setattr(SimWorld, "execute", lost)
+    _lose_every_execution(monkeypatch)
     cfg = tmp_path / "run.toml"
     cfg.write_text('[sim]\nobserver = "oracle"\n[train]\nmax_failed_in_a_row = 2\n')
     run = tmp_path / "run"
@@ -171,14 +176,10 @@ def test_failures_in_a_row_reads_the_logs_end() -> None:
     assert failures_in_a_row([]) == 0
 
 
-def test_a_diverged_set_up_is_a_failed_try_and_the_next_one_is_taken(
-    tmp_path: Path, caplog: pytest.LogCaptureFixture
-) -> None:
-    """A set-up raising PhysicsDivergedError is logged and tried again; an unmarked error is raised at once."""
+def _first_set_up_diverges(trainer: Trainer) -> list[int]:
+    """Make the world's first reset raise PhysicsDivergedError (then reset as before); return the call count."""
     from bagbot.physics.errors import PhysicsDivergedError
 
-    trainer = Trainer(_config(), tmp_path / "run")
-    trainer.open_run_dir(fresh=True)
     real, calls = trainer.world.reset, [0]
 
     def reset(seed=None, start_step=1):
@@ -188,43 +189,33 @@ def test_a_diverged_set_up_is_a_failed_try_and_the_next_one_is_taken(
         return real(seed=seed, start_step=start_step)
 
     trainer.world.reset = reset
+    return calls
+
+
+@pytest.mark.parametrize("schedule", ["per-state", "episodes"])
+def test_a_diverged_set_up_is_a_failed_try_and_the_next_one_is_taken(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture, schedule: str
+) -> None:
+    """Either schedule: a set-up raising PhysicsDivergedError is logged and made again; an unmarked error is raised at once."""
+    config = _config().replace(train={"schedule": schedule})
+    trainer = Trainer(config, tmp_path / "run")
+    trainer.open_run_dir(fresh=True)
+    calls = _first_set_up_diverges(trainer)
     trainer.loop.prepare()
     with caplog.at_level("WARNING", logger="bagbot.run_parts"):
         record = trainer.step()
-    assert record["setup_tries"] == 2 and record["status"] != "failed"
+    assert calls[0] == 2 and record["status"] != "failed"
+    if schedule == "per-state":
+        assert record["setup_tries"] == 2
     assert any("set-up 1 of step 1 failed" in r.message for r in caplog.records)
 
     def broken(seed=None, start_step=1):
         raise ConfigError("[sim]", "broken", "sim.bag")
 
     trainer.world.reset = broken
+    trainer.position.in_episode = False  # the episodes schedule: a new episode
     with pytest.raises(ConfigError):
         trainer.step()
-
-
-def test_the_episodes_schedule_sets_up_again_after_a_diverged_set_up(
-    tmp_path: Path, caplog: pytest.LogCaptureFixture
-) -> None:
-    """Schedule = "episodes": a diverged set-up of the episode is logged and made again, as in per-state."""
-    from bagbot.physics.errors import PhysicsDivergedError
-
-    config = _config().replace(train={"schedule": "episodes"})
-    trainer = Trainer(config, tmp_path / "run")
-    trainer.open_run_dir(fresh=True)
-    real, calls = trainer.world.reset, [0]
-
-    def reset(seed=None, start_step=1):
-        calls[0] += 1
-        if calls[0] == 1:
-            raise PhysicsDivergedError("a bad velocity", 33, "bag_5", 0.4, 0.002)
-        return real(seed=seed, start_step=start_step)
-
-    trainer.world.reset = reset
-    trainer.loop.prepare()
-    with caplog.at_level("WARNING", logger="bagbot.run_parts"):
-        record = trainer.step()
-    assert calls[0] == 2 and record["status"] != "failed"
-    assert any("set-up 1 of step 1 failed" in r.message for r in caplog.records)
 
 
 def test_an_experiment_row_that_stops_names_itself_and_is_left_out(
@@ -232,12 +223,8 @@ def test_an_experiment_row_that_stops_names_itself_and_is_left_out(
 ) -> None:
     """In `bagbot experiment`, a run whose executions keep failing is returned stopped, named by learner, N and seed."""
     from bagbot import experiments
-    from bagbot.sim.world import SimWorld
 
-    def lost(self, plan):
-        raise DriverConnectionError("127.0.0.1:30200", "connection lost")
-
-    monkeypatch.setattr(SimWorld, "execute", lost)
+    _lose_every_execution(monkeypatch)
     base = _config().to_dict()
     out = experiments._train_eval((base, "pi-learning", 1, 4, ()))
     row = "experiment row pi-learning, 1 steps per state, seed 4"
@@ -283,12 +270,7 @@ def test_the_experiment_cli_writes_its_tables_and_names_the_stopped_run(
     """`bagbot experiment paper` with a run that stops: its outputs are written, one line names the run, exit 2."""
     import json
 
-    from bagbot.sim.world import SimWorld
-
-    def lost(self, plan):
-        raise DriverConnectionError("127.0.0.1:30200", "connection lost")
-
-    monkeypatch.setattr(SimWorld, "execute", lost)
+    _lose_every_execution(monkeypatch)
     cfg = tmp_path / "run.toml"
     cfg.write_text('[sim]\nobserver = "oracle"\n')
     out = tmp_path / "out"
