@@ -129,7 +129,14 @@ def run_world_state_for(run_dir: Path, config: Any) -> dict[str, Any] | None:
     except StateFileError as exc:
         log.warning("the run's world is not checked against this one: %s", exc)
         return None
-    return state if isinstance(state, dict) else None
+    if not isinstance(state, dict):
+        log.warning(
+            "the run's world is not checked against this one: its checkpoint's "
+            "world state is %r, expected a table",
+            state,
+        )
+        return None
+    return state
 
 
 def _load_learner(path: Path, given: list[str] | None) -> Any:

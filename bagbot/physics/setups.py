@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 
 from bagbot.physics.settings import PhysicsSettings
 from bagbot.physics.sim import CellSim
+from plugins.errors import InvalidValueError
 
 log = logging.getLogger(__name__)
 
@@ -99,9 +100,9 @@ def settle_asleep(world: PhysicsWorld) -> bool:
     """Hold on (arm still) until the bag sleeps, at most ``physics.setup_sleep_s``; whether it does.
 
     The opened bag still creeps at 1-2 mm/s after ``settle_s``, just over the
-    sleep tolerance, so it would stay awake through the whole next plan (about
-    thirty times the CPU of a step asleep). Asleep, it is at rest: the cloth's
-    and the cube's velocities are zeroed.
+    sleep tolerance, so it would stay awake through the whole next plan, every
+    step paying the cloth's contacts. Asleep, it is at rest: the cloth's
+    velocities are zeroed (a placed cube is set at rest by ``set_cube``).
     """
     settings, sim = world.settings, world.sim
     cap_s = settings.setup_sleep_s
@@ -173,7 +174,9 @@ def place_cube(
 ) -> None:
     """Put a made set-up's cube (step 4's) where :func:`place` puts its bag, at rest."""
     if made.cube_m is None or made.cube_quaternion is None:
-        raise ValueError("this set-up has no cube (only step 4's has)")
+        raise InvalidValueError(
+            "made", "a set-up without a cube", "step 4's set-up (with its cube)"
+        )
     cube = yaw_matrix(yaw_rad) @ made.cube_m + bag_origin_m(world)
     cube[:2] += shift_m
     world.sim.set_cube(cube, turned_quaternion(made.cube_quaternion, yaw_rad))

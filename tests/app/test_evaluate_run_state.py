@@ -114,3 +114,23 @@ def test_a_world_state_refused_by_config_on_resume_stays_a_config_error(
     with pytest.raises(ConfigError) as err:
         open_resume(run)
     assert err.value.key == "k.x"
+
+
+def test_a_checkpoint_whose_world_state_is_not_a_table_is_not_checked_and_says_so(
+    trained: Path, tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    """A checkpoint with "world": 3: nothing to check against, a warning naming the value, no error."""
+    import shutil
+
+    from bagbot.cli.evaluate_cmd import run_world_state_for
+    from bagbot.run_dir import load_run_config
+
+    run = tmp_path / "damaged"
+    shutil.copytree(trained, run)
+    path = run / CHECKPOINT_NAME
+    document = json.loads(path.read_text())
+    document["world"] = 3
+    path.write_text(json.dumps(document))
+    with caplog.at_level(logging.WARNING, logger="bagbot.cli.evaluate_cmd"):
+        assert run_world_state_for(run, load_run_config(run)) is None
+    assert "world state is 3, expected a table" in caplog.text

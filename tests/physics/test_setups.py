@@ -53,3 +53,15 @@ def test_a_turned_orientation_is_the_yaw_matrix_times_the_orientation(
     turned = turned_quaternion(q, yaw)
     assert np.isclose(np.linalg.norm(turned), 1.0)
     assert np.allclose(_matrix(turned), yaw_matrix(yaw) @ _matrix(q), atol=1e-9)
+
+
+def test_placing_the_cube_of_a_set_up_without_one_is_named() -> None:
+    """Step 3's set-up carries no cube: place_cube refuses it by name before touching the world."""
+    import pytest
+
+    from bagbot.physics.setups import OpenedSetUp, place_cube
+    from plugins.errors import InvalidValueError
+
+    bare = OpenedSetUp(np.zeros((4, 3)), np.zeros((4, 3)))
+    with pytest.raises(InvalidValueError, match="step 4's set-up"):
+        place_cube(None, bare, np.zeros(2), 0.0)  # type: ignore[arg-type]
