@@ -50,6 +50,7 @@ BOUNDS: dict[str, tuple[float, float, bool]] = {
     "weld_reach_m": (0.0, 0.1, False),
     "settle_s": (0.0, 10.0, False),
     "setup_sleep_s": (0.0, 30.0, False),
+    "fold_levels": (1, 50, True),
     "mouth_lift_m": (0.0, 0.3, False),
     "mouth_pull_m": (0.0, 0.3, False),
     "solver_iterations": (1, 1000, True),
@@ -131,9 +132,14 @@ class PhysicsSettings(Section):
         weld_reach_m: A vertex is held when it touches a fingertip, or lies within
             this of the fingertips' centre and between their heights.
         settle_s: Simulated time the bag rests after a reset or a drop, s.
-        setup_sleep_s: Longest further rest of the opened set-ups (steps 3, 4), s, until
+        setup_sleep_s: Longest further rest of the set-ups (steps 1, 3, 4), s, until
             MuJoCo puts the bag to sleep (with ``sleep``; 0: none). Asleep, the
-            bag costs next to nothing until the arm brings something to it.
+            bag costs next to nothing until the arm brings something to it. A
+            folded heap took 1.6-7.5 s, the opened bag 4.1 s.
+        fold_levels: With ``reuse_setups``, step 1's fold line takes the nearest
+            of this many lines evenly over the world's fold range (1: its
+            middle), and each level's folded set-up is made once per run, the
+            first time it is drawn.
         mouth_lift_m, mouth_pull_m: How high and how far inward the set-up of
             steps 3 and 4 lifts and lays back the top panel's rim, m.
         solver: MuJoCo's constraint solver, "newton" or "cg". CG steps the awake
@@ -150,10 +156,11 @@ class PhysicsSettings(Section):
             ``"2f85"``), its mount, the table plane and margins. "" (the
             default): the default cell. A relative path is read from the
             current folder and kept absolute (the run directory records it so).
-        reuse_setups: Make the opened bag of steps 3 and 4 once, centred, and
-            turn and shift it to each episode's pose (true, the default; the
-            table is flat and the same everywhere), instead of opening the
-            mouth again at every set-up (false).
+        reuse_setups: Make the folded bag of step 1 (once per fold level) and
+            the opened bag of steps 3 and 4 once, centred, and turn and shift
+            them to each episode's pose (true, the default; the table is flat
+            and the same everywhere), instead of making each set-up again at
+            every episode, with a fold line drawn over the whole range (false).
     """
 
     SECTION = "physics"
@@ -189,7 +196,8 @@ class PhysicsSettings(Section):
     weld_pool: int = 12
     weld_reach_m: float = 0.02
     settle_s: float = 0.5
-    setup_sleep_s: float = 6.0
+    setup_sleep_s: float = 10.0
+    fold_levels: int = 3
     mouth_lift_m: float = 0.08
     mouth_pull_m: float = 0.05
     solver: str = "newton"

@@ -1,14 +1,16 @@
-"""The opened set-ups of steps 3 and 4, made once per run and placed at each episode's pose.
+"""Set-ups made once per run and placed at each episode's pose: the folded bag and the opened ones.
 
 Opening the mouth is 0.9 s of simulated cloth, and the settling after it
-(until MuJoCo puts the bag to sleep) a few seconds more. The table is flat and
-the same everywhere, so the world opens the bag once, centred at yaw 0, keeps
-the result in the bag's frame (its origin the table centre on the table
-plane, as ``BagMesh.points_m``) and turns and shifts it to each episode's pose
-(``[physics] reuse_setups``). Step 4's set-up carries the cube set into the
-mouth. Both are at rest when MuJoCo found them so (:func:`settle_asleep`): a
-placed one then sleeps within a few steps, and costs next to nothing until the
-arm brings something to it.
+(until MuJoCo puts the bag to sleep) a few seconds more; a folded heap creeps
+for 1.6-7.5 s before it sleeps. The table is flat and the same everywhere, so
+the world makes each set-up once, centred at yaw 0, keeps the result in the
+bag's frame (its origin the table centre on the table plane, as
+``BagMesh.points_m``) and turns and shifts it to each episode's pose
+(``[physics] reuse_setups``): step 1's once per fold level
+(``[physics] fold_levels``), steps 3 and 4 once. Step 4's set-up carries the
+cube set into the mouth. Each is at rest when MuJoCo found it so
+(:func:`settle_asleep`): a placed one then sleeps within a few steps, and
+costs next to nothing until the arm brings something to it.
 """
 
 from __future__ import annotations
@@ -53,8 +55,8 @@ class PhysicsWorld(Protocol):
 
 
 @dataclass(frozen=True)
-class OpenedSetUp:
-    """A made set-up in the bag's frame (yaw 0, no shift).
+class MadeSetUp:
+    """A made set-up in the bag's frame (yaw 0, no shift): step 1's folded bag, or 3's and 4's opened one.
 
     Attributes:
         positions_m: (V, 3) cloth vertex positions relative to the bag's origin, m.
@@ -99,7 +101,7 @@ def bag_state(world: PhysicsWorld) -> tuple[NDArray, NDArray]:
 def settle_asleep(world: PhysicsWorld) -> bool:
     """Hold on (arm still) until the bag sleeps, at most ``physics.setup_sleep_s``; whether it does.
 
-    The opened bag still creeps at 1-2 mm/s after ``settle_s``, just over the
+    The opened bag (and the folded heap) still creeps at 1-2 mm/s after ``settle_s``, just over the
     sleep tolerance, so it would stay awake through the whole next plan, every
     step paying the cloth's contacts. Asleep, it is at rest: the cloth's
     velocities are zeroed (a placed cube is set at rest by ``set_cube``).
@@ -117,11 +119,11 @@ def settle_asleep(world: PhysicsWorld) -> bool:
     if asleep:
         sim.zero_bag_velocities()
     else:
-        log.debug("the opened bag still moves after %.1f s more settling", cap_s)
+        log.debug("the set-up's bag still moves after %.1f s more settling", cap_s)
     return asleep
 
 
-def make_opened_set_ups(world: PhysicsWorld) -> dict[int, OpenedSetUp]:
+def make_opened_set_ups(world: PhysicsWorld) -> dict[int, MadeSetUp]:
     """Open the centred bag once: step 3's set-up (settled, at rest) and step 4's (the cube set in, settled).
 
     Made from the compiled initial state and no random draw, so a resumed run
@@ -135,10 +137,10 @@ def make_opened_set_ups(world: PhysicsWorld) -> dict[int, OpenedSetUp]:
     world.sim.set_cube(aside)
     world.driver.set_joint_state(world.model.home_q)
     world.open_mouth(0.0)
-    just_opened = OpenedSetUp(*bag_state(world))
+    just_opened = MadeSetUp(*bag_state(world))
     world.driver.hold(world.settings.settle_s)
     settle_asleep(world)
-    made = {3: OpenedSetUp(*bag_state(world))}
+    made = {3: MadeSetUp(*bag_state(world))}
     # step 4 as an episode makes it: the just-opened bag, the cube set into the mouth
     world.clear_cell()
     place(world, just_opened, np.zeros(2), 0.0)
@@ -148,7 +150,7 @@ def make_opened_set_ups(world: PhysicsWorld) -> dict[int, OpenedSetUp]:
     world.driver.hold(world.settings.settle_s)
     settle_asleep(world)
     positions, velocities = bag_state(world)
-    made[4] = OpenedSetUp(
+    made[4] = MadeSetUp(
         positions,
         velocities,
         world.sim.cube_position() - bag_origin_m(world),
@@ -157,8 +159,40 @@ def make_opened_set_ups(world: PhysicsWorld) -> dict[int, OpenedSetUp]:
     return made
 
 
+def make_folded_set_up(world: PhysicsWorld, fold_v_m: float) -> MadeSetUp:
+    """Step 1's set-up, centred at yaw 0: the bag folded over ``v = fold_v_m`` (m), settled at rest.
+
+    Made from the compiled initial state and no random draw, so a resumed run
+    makes the same one.
+    """
+    half = world.settings.cube_size_m / 2
+    cx, cy = world.table_center_m
+    world.clear_cell()
+    world.sim.set_bag_offsets(world.layout_offsets(1, np.zeros(2), 0.0, fold_v_m))
+    world.sim.set_cube((cx, cy - 0.33, world.table_z_m + half))  # aside, as placed
+    world.driver.set_joint_state(world.model.home_q)
+    world.driver.hold(world.settings.settle_s)
+    settle_asleep(world)
+    return MadeSetUp(*bag_state(world))
+
+
+def fold_levels_m(
+    fold_range_m: tuple[float, float], levels: int
+) -> NDArray[np.float64]:
+    """(levels,) the fold lines a reused step-1 set-up may take, evenly over ``fold_range_m``, m.
+
+    One level is the range's middle.
+    """
+    if levels < 1:
+        raise InvalidValueError("levels", levels, "an integer >= 1")
+    lo, hi = fold_range_m
+    if levels == 1:
+        return np.array([(lo + hi) / 2])
+    return np.linspace(lo, hi, levels)
+
+
 def place(
-    world: PhysicsWorld, made: OpenedSetUp, shift_m: NDArray, yaw_rad: float
+    world: PhysicsWorld, made: MadeSetUp, shift_m: NDArray, yaw_rad: float
 ) -> None:
     """Put a made set-up's bag at a pose: turned by ``yaw_rad`` about the bag's origin, shifted by ``shift_m`` (2,), m."""
     mesh = world.sim.bag
@@ -170,7 +204,7 @@ def place(
 
 
 def place_cube(
-    world: PhysicsWorld, made: OpenedSetUp, shift_m: NDArray, yaw_rad: float
+    world: PhysicsWorld, made: MadeSetUp, shift_m: NDArray, yaw_rad: float
 ) -> None:
     """Put a made set-up's cube (step 4's) where :func:`place` puts its bag, at rest."""
     if made.cube_m is None or made.cube_quaternion is None:

@@ -11,7 +11,8 @@ Set-ups per start step (the authors' human re-arranges the bag likewise), the
 bag at a random position (+-``position_range_m``) and yaw (+-``yaw_range_rad``):
 
 1. folded across its length, the mouth side over the rest, the fold line
-   ``fold_range_m`` on the mouth's side of the middle (the seam corners single);
+   ``fold_range_m`` on the mouth's side of the middle (the seam corners single;
+   with ``reuse_setups``, the nearest of ``fold_levels`` lines over that range);
 2. flat, mouth closed;
 3. flat, then the set-up hand lifts the top panel's rim and lays it back
    inward (:meth:`PhysicsWorld.open_mouth`): the mouth gapes;
@@ -35,7 +36,9 @@ from bagbot.physics.camera import PhysicsCamera
 from bagbot.physics.driver import PhysicsDriver
 from bagbot.physics.settings import PhysicsSettings
 from bagbot.physics.setups import (
-    OpenedSetUp,
+    MadeSetUp,
+    fold_levels_m,
+    make_folded_set_up,
     make_opened_set_ups,
     place,
     place_cube,
@@ -132,8 +135,11 @@ class PhysicsWorld:
         self.start_step = 1
         self.pose: dict[str, float] = {}
         self.last_outcome: PhysicsOutcome | None = None
-        # the opened set-ups of steps 3 and 4, made once (bagbot.physics.setups)
-        self._opened: dict[int, OpenedSetUp] = {}
+        # the opened set-ups of steps 3 and 4, made once, and step 1's, once
+        # per fold level (bagbot.physics.setups)
+        self._opened: dict[int, MadeSetUp] = {}
+        self._folded: dict[int, MadeSetUp] = {}
+        self.fold_levels_m = fold_levels_m(self.fold_range_m, self.settings.fold_levels)
         self.reset(start_step=2)  # the cheap set-up; every run resets before it acts
 
     # ---------------------------------------------------------------- set-up
@@ -261,12 +267,23 @@ class PhysicsWorld:
         shift, yaw = self._pose()
         # drawn after the pose, so steps 2-4 keep the poses of their seeds
         fold = float(self.rng.uniform(*self.fold_range_m)) if start_step == 1 else 0.0
-        opened = start_step in (3, 4) and self.settings.reuse_setups
-        if opened and not self._opened:
-            self._opened = make_opened_set_ups(self)
+        reused = self.settings.reuse_setups and start_step != 2
+        made: MadeSetUp | None = None
+        if reused and start_step == 1:
+            # the nearest fold level's set-up, made the first time it is drawn
+            level = int(np.argmin(np.abs(self.fold_levels_m - fold)))
+            fold = float(self.fold_levels_m[level])
+            if level not in self._folded:
+                self._folded[level] = make_folded_set_up(self, fold)
+            made = self._folded[level]
+        elif reused:
+            if not self._opened:
+                self._opened = make_opened_set_ups(self)
+            made = self._opened[start_step]
+        opened = made is not None and start_step in (3, 4)
         self.clear_cell()
-        if opened:
-            place(self, self._opened[start_step], shift, yaw)
+        if made is not None:
+            place(self, made, shift, yaw)
         else:
             self.sim.set_bag_offsets(self.layout_offsets(start_step, shift, yaw, fold))
         cx, cy = self.table_center_m[0] + shift[0], self.table_center_m[1] + shift[1]
@@ -280,9 +297,9 @@ class PhysicsWorld:
                 place_cube(self, self._opened[4], shift, yaw)
             else:
                 self.sim.set_cube(self.mouth_centre_m(half))
-        if not opened:  # a reused set-up was made settled and at rest
+        if made is None:  # a reused set-up was made settled and at rest
             self.driver.hold(self.settings.settle_s)
-            if start_step in (3, 4):
+            if start_step != 2:
                 settle_asleep(self)  # as the reused ones were made
         self.pose = {"x_m": float(cx), "y_m": float(cy), "yaw_rad": yaw}
         if start_step == 1:

@@ -123,6 +123,43 @@ def test_a_reused_opened_set_up_is_the_one_made_at_that_pose(
     assert world.settings.reuse_setups and step in world._opened
 
 
+@pytest.mark.slow  # about 2 min of CPU: two folds made once and at each pose, resting
+def test_a_reused_folded_set_up_is_the_one_made_at_that_pose(
+    world: PhysicsWorld,
+) -> None:
+    """[physics] fold_levels: a fold level's bag, turned and shifted, is within mm of one folded there, in the same state, and at rest."""
+    import dataclasses
+
+    import numpy as np
+
+    for seed in (40, 41):
+        world.reset(seed=seed, start_step=1)
+        fold = world.pose["fold_v_m"]
+        assert np.isclose(world.fold_levels_m, fold).any(), fold
+        bag_a = world.sim.bag_positions()
+        states_a = (world.truth().state, perceive(world).state)
+        assert states_a == (TaskState.FOLDED, TaskState.FOLDED), (seed, states_a)
+        for _ in range(50):
+            world.sim.step(1)
+            if world.sim.bag_asleep():
+                break
+        assert world.sim.bag_asleep(), (seed, np.abs(world.sim.bag_velocities()).max())
+        made = PhysicsWorld(
+            settings=dataclasses.replace(world.settings, reuse_setups=False),
+            seed=3,
+            fold_range_m=(fold, fold),  # the same draws, at the level
+        )
+        try:
+            made.reset(seed=seed, start_step=1)
+            assert made.pose == world.pose
+            states_b = (made.truth().state, perceive(made).state)
+            apart = np.linalg.norm(bag_a - made.sim.bag_positions(), axis=1)
+        finally:
+            made.close()
+        assert states_a == states_b, (seed, states_a, states_b)
+        assert np.median(apart) < 0.005, (seed, np.median(apart))
+
+
 @pytest.mark.slow  # about 20 s of CPU: the opened set-up made once, placed twice
 def test_the_reused_step_3_set_up_is_made_at_rest_and_sleeps_once_placed(
     world: PhysicsWorld,

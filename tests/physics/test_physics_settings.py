@@ -72,6 +72,8 @@ def test_no_physics_section_gives_the_defaults() -> None:
         ("air_drag", float("inf"), "a finite number"),
         ("bag_width_m", 0.01, "[0.05, 1], nor 0 (the bag profile's)"),
         ("bag_opening_m", False, "a finite number"),
+        ("fold_levels", 0, "[1, 50]"),
+        ("fold_levels", 1.5, "an integer"),
     ],
 )
 def test_a_bad_physics_value_is_named(key: str, value: object, expected: str) -> None:
@@ -421,6 +423,71 @@ def test_a_reused_set_up_is_placed_in_the_bags_frame(
         want = world.layout_offsets(3, shift, world.pose["yaw_rad"])
         assert np.allclose(offsets, want, atol=1e-9)
         assert sim.bag_positions()[:, 2].min() > table_z_m  # on the table, not in it
+    finally:
+        world.close()
+
+
+def test_a_reused_folded_set_up_is_made_once_per_fold_level_and_placed_at_the_pose(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """physics.fold_levels: step 1's fold snaps to a level, each level's bag is made once, and placed it is the fold's layout at the pose."""
+    pytest.importorskip(
+        "mujoco", reason="the [physics] extra (mujoco) is not installed"
+    )
+    import bagbot.physics.world as world_module
+    from bagbot.physics.world import PhysicsWorld
+
+    settings = dataclasses.replace(PhysicsSettings(), fold_levels=2)
+    world = PhysicsWorld(settings=settings, fold_range_m=(0.02, 0.06))
+    made: list[float] = []
+    real = world_module.make_folded_set_up
+
+    def counted(w: PhysicsWorld, fold_v_m: float):
+        made.append(fold_v_m)
+        return real(w, fold_v_m)
+
+    try:
+        # geometry only: with no settling, what is made is the fold's layout itself
+        monkeypatch.setattr(world_module, "make_folded_set_up", counted)
+        monkeypatch.setattr(world.driver, "hold", lambda seconds: None)
+        seen = set()
+        for seed in range(8):
+            world.reset(seed=seed, start_step=1)
+            fold = world.pose["fold_v_m"]
+            assert fold in (0.02, 0.06), fold
+            seen.add(fold)
+            shift = (
+                np.array([world.pose["x_m"], world.pose["y_m"]]) - world.table_center_m
+            )
+            sim = world.sim
+            n = len(sim.bag_bodies)
+            got = sim.data.qpos[sim.bag_qpos0 : sim.bag_qpos0 + 3 * n].reshape(-1, 3)
+            want = world.layout_offsets(1, shift, world.pose["yaw_rad"], fold)
+            assert np.allclose(got, want, atol=1e-9), seed
+        assert sorted(made) == sorted(seen), "each level made once, when first drawn"
+        assert len(seen) == 2
+    finally:
+        world.close()
+
+
+def test_without_reused_set_ups_the_fold_is_drawn_over_the_whole_range() -> None:
+    """reuse_setups = false: step 1's fold line is the continuous draw, made at each episode as before."""
+    pytest.importorskip(
+        "mujoco", reason="the [physics] extra (mujoco) is not installed"
+    )
+    from bagbot.physics.world import PhysicsWorld
+
+    settings = dataclasses.replace(
+        PhysicsSettings(), reuse_setups=False, settle_s=0.0, setup_sleep_s=0.0
+    )
+    world = PhysicsWorld(settings=settings)
+    try:
+        folds = set()
+        for seed in range(3):
+            world.reset(seed=seed, start_step=1)
+            folds.add(world.pose["fold_v_m"])
+            assert 0.02 <= world.pose["fold_v_m"] <= 0.06
+        assert len(folds) == 3 and not world._folded
     finally:
         world.close()
 

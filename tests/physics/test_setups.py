@@ -59,9 +59,41 @@ def test_placing_the_cube_of_a_set_up_without_one_is_named() -> None:
     """Step 3's set-up carries no cube: place_cube refuses it by name before touching the world."""
     import pytest
 
-    from bagbot.physics.setups import OpenedSetUp, place_cube
+    from bagbot.physics.setups import MadeSetUp, place_cube
     from plugins.errors import InvalidValueError
 
-    bare = OpenedSetUp(np.zeros((4, 3)), np.zeros((4, 3)))
+    bare = MadeSetUp(np.zeros((4, 3)), np.zeros((4, 3)))
     with pytest.raises(InvalidValueError, match="step 4's set-up"):
         place_cube(None, bare, np.zeros(2), 0.0)  # type: ignore[arg-type]
+
+
+@given(
+    lo=st.floats(0.0, 0.08, allow_nan=False),
+    width=st.floats(0.0, 0.08, allow_nan=False),
+    levels=st.integers(1, 50),
+)
+def test_fold_levels_are_even_over_the_range_and_one_is_its_middle(
+    lo: float, width: float, levels: int
+) -> None:
+    """fold_levels_m: n lines from the range's low end to its high end, evenly; one line is the middle."""
+    from bagbot.physics.setups import fold_levels_m
+
+    hi = lo + width
+    got = fold_levels_m((lo, hi), levels)
+    assert got.shape == (levels,)
+    if levels == 1:
+        assert np.isclose(got[0], (lo + hi) / 2)
+    else:
+        assert np.isclose(got[0], lo) and np.isclose(got[-1], hi)
+        assert np.allclose(np.diff(got), width / (levels - 1))
+
+
+def test_no_fold_level_is_refused_by_name() -> None:
+    """fold_levels_m(levels=0) names the value and what is expected."""
+    import pytest
+
+    from bagbot.physics.setups import fold_levels_m
+    from plugins.errors import InvalidValueError
+
+    with pytest.raises(InvalidValueError, match="levels"):
+        fold_levels_m((0.02, 0.06), 0)
