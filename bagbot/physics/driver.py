@@ -114,13 +114,48 @@ class PhysicsDriver:
         """Stream ``plan`` with no gate: only :meth:`execute` and tests call it."""
         grip = gripper if gripper is not None else self.gripper
         self.monitor.clear()
-        dt = 1.0 / self.rate_hz
-        substeps = self.sim.steps_for(dt)
         times: list[float] = []
         qs: list[NDArray[np.float64]] = []
         grip_log: list[str] = []
         tcp_events: list[tuple[str, str, tuple[float, float, float]]] = []
         errors: list[float] = []
+        try:
+            self._stream_segments(plan, grip, grip_log, times, qs, tcp_events, errors)
+        finally:
+            # also after a diverged physics: the next set-up's settling is no
+            # contact phase, and the contacts seen before the error are kept
+            self._segment, self._contact_phase = "idle", False
+            self.last_contacts = list(self.monitor.events)
+            self.last_tracking_rad = errors
+            if self.last_contacts:
+                log.warning(
+                    "contact monitor: %d forbidden table contacts, first %s",
+                    len(self.last_contacts),
+                    self.last_contacts[0].to_dict(),
+                )
+        return ExecutionResult(
+            success=True,
+            t=np.asarray(times, dtype=float),
+            q=np.array(qs) if qs else np.zeros((0, 7)),
+            max_tracking_error_rad=max(errors) if errors else 0.0,
+            message="ok",
+            gripper_log=grip_log,
+            tcp_events_m=tcp_events,
+        )
+
+    def _stream_segments(
+        self,
+        plan: Plan,
+        grip: Gripper,
+        grip_log: list[str],
+        times: list[float],
+        qs: list[NDArray[np.float64]],
+        tcp_events: list[tuple[str, str, tuple[float, float, float]]],
+        errors: list[float],
+    ) -> None:
+        """Stream every segment and its gripper events, appending to the logs given."""
+        dt = 1.0 / self.rate_hz
+        substeps = self.sim.steps_for(dt)
         self._segment, self._contact_phase = "start", False
         run_gripper_events(plan, -1, grip, grip_log)
         for k, seg in enumerate(plan.segments):
@@ -142,21 +177,3 @@ class PhysicsDriver:
             tcp = tuple(float(v) for v in self.sim.tcp_m())
             tcp_events.append((seg.primitive.value, seg.name, tcp))  # type: ignore[arg-type]
             run_gripper_events(plan, k, grip, grip_log)
-        self._segment, self._contact_phase = "idle", False
-        self.last_contacts = list(self.monitor.events)
-        self.last_tracking_rad = errors
-        if self.last_contacts:
-            log.warning(
-                "contact monitor: %d forbidden table contacts, first %s",
-                len(self.last_contacts),
-                self.last_contacts[0].to_dict(),
-            )
-        return ExecutionResult(
-            success=True,
-            t=np.asarray(times, dtype=float),
-            q=np.array(qs) if qs else np.zeros((0, 7)),
-            max_tracking_error_rad=max(errors) if errors else 0.0,
-            message="ok",
-            gripper_log=grip_log,
-            tcp_events_m=tcp_events,
-        )

@@ -120,6 +120,30 @@ def test_the_monitor_fires_on_a_plan_made_to_collide(
     assert all(c.segment == "forced" for c in driver.last_contacts)
 
 
+def test_a_plan_that_diverges_keeps_its_contacts_and_leaves_no_contact_phase(
+    planner: Planner, driver: PhysicsDriver, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A physics error in a contact segment: the table contacts seen before it are kept, and the driver is idle, out of contact phase."""
+    from bagbot.physics.errors import PhysicsDivergedError
+
+    forced = colliding_plan(planner).segments[0]  # records forbidden contacts
+    then = Segment(Primitive.GRASP, "descend", forced.trajectory, contact=True)
+    plan = Plan(Primitive.GRASP, None, (forced, then))
+    step = driver.sim.step
+
+    def diverging(n: int = 1) -> None:
+        if driver.segment == "descend":
+            raise PhysicsDivergedError("a bad velocity (test)", 0, "", 0.0, 0.002)
+        step(n)
+
+    monkeypatch.setattr(driver.sim, "step", diverging)
+    with pytest.raises(PhysicsDivergedError):
+        driver.stream(plan)
+    assert driver.segment == "idle" and not driver._contact_phase
+    assert driver.last_contacts, "the contacts before the error are lost"
+    assert {c.segment for c in driver.last_contacts} == {"forced"}
+
+
 def test_random_certified_plans_touch_no_table(
     planner: Planner, driver: PhysicsDriver
 ) -> None:
