@@ -291,15 +291,22 @@ class Loop:
             )
         t1 = time.perf_counter()
         timings["plan_ms"] = (t1 - t0) * 1e3
+        before = getattr(self.world, "last_outcome", None)
         try:
             result = self.world.execute(plan)
         except (MotionError, BagbotError, OSError, ConnectionError) as exc:
             timings["execute_ms"] = (time.perf_counter() - t1) * 1e3
+            # what a world recorded of this execution before it failed (the
+            # physics' table contacts), never the last step's
+            partial = getattr(self.world, "last_outcome", None)
             return ActResult(
                 FAILED,
                 plan.summary(),
                 plan.duration_s,
                 len(plan.gripper_events),
+                partial.to_dict()
+                if partial is not None and partial is not before
+                else None,
                 message=f"{type(exc).__name__}: {exc}",
                 timings_ms=timings,
                 declined=bool(getattr(exc, "operator_declined", False)),

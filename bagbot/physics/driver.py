@@ -107,6 +107,8 @@ class PhysicsDriver:
             raise DriverConnectionError(
                 "mujoco", "not connected (call connect() first)"
             )
+        # a refused plan reports nothing of the last one
+        self.last_contacts, self.last_tracking_rad = [], []
         self.gate.admit(plan, self.sim.arm_q())
         return self.stream(plan, gripper)
 

@@ -54,9 +54,14 @@ from motion.plan import Plan
 from perception.frames import RGBDFrame
 from perception.geometry import CameraModel, default_camera
 from perception.profiles import BagProfile, load_profile
-from plugins.errors import ConfigError, InvalidValueError, StateFileError
+from plugins.errors import BagbotError, ConfigError, InvalidValueError, StateFileError
 
 log = logging.getLogger(__name__)
+
+
+def _rounded(value: float, digits: int) -> float | None:
+    """``value`` rounded, or None when it is NaN or infinite."""
+    return round(float(value), digits) if np.isfinite(value) else None
 
 
 @dataclass
@@ -79,8 +84,9 @@ class PhysicsOutcome:
             "max_tracking_error_rad": round(self.max_tracking_error_rad, 6),
             "table_contacts": self.table_contacts,
             "welded_vertices": self.welded_vertices,
-            "cube_m": [round(v, 4) for v in self.cube_m],
-            "bag_top_z_m": round(self.bag_top_z_m, 4),
+            # None where a diverged physics left no number (JSON has no NaN)
+            "cube_m": [_rounded(v, 4) for v in self.cube_m],
+            "bag_top_z_m": _rounded(self.bag_top_z_m, 4),
         }
 
 
@@ -139,7 +145,7 @@ class PhysicsWorld:
         # per fold level (bagbot.physics.setups)
         self._opened: dict[int, MadeSetUp] = {}
         self._folded: dict[int, MadeSetUp] = {}
-        self.fold_levels_m = fold_levels_m(self.fold_range_m, self.settings.fold_levels)
+        self.fold_lines_m = fold_levels_m(self.fold_range_m, self.settings.fold_levels)
         self.reset(start_step=2)  # the cheap set-up; every run resets before it acts
 
     # ---------------------------------------------------------------- set-up
@@ -271,8 +277,8 @@ class PhysicsWorld:
         made: MadeSetUp | None = None
         if reused and start_step == 1:
             # the nearest fold level's set-up, made the first time it is drawn
-            level = int(np.argmin(np.abs(self.fold_levels_m - fold)))
-            fold = float(self.fold_levels_m[level])
+            level = int(np.argmin(np.abs(self.fold_lines_m - fold)))
+            fold = float(self.fold_lines_m[level])
             if level not in self._folded:
                 self._folded[level] = make_folded_set_up(self, fold)
             made = self._folded[level]
@@ -324,18 +330,37 @@ class PhysicsWorld:
     def execute(self, plan: Plan) -> ExecutionResult:
         """Run a plan behind the gate on the physics; the bag does what the physics makes of it."""
         history = len(self.driver.gripper.weld.history)
-        result = self.driver.execute(plan)
-        self.driver.hold(self.settings.settle_s)
-        self.last_outcome = PhysicsOutcome(
+        self.last_outcome = None
+        try:
+            result = self.driver.execute(plan)
+            self.driver.hold(self.settings.settle_s)
+        except BagbotError as exc:
+            # a diverged physics: what the monitor saw before it stays on record
+            self.last_outcome = self._outcome(plan, history, str(exc), None)
+            raise
+        self.last_outcome = self._outcome(
+            plan, history, result.message, result.max_tracking_error_rad
+        )
+        return result
+
+    def _outcome(
+        self, plan: Plan, history: int, message: str, tracking_rad: float | None
+    ) -> PhysicsOutcome:
+        """What the physics made of ``plan`` (tracking None: it did not finish)."""
+        tracked = self.driver.last_tracking_rad
+        return PhysicsOutcome(
             primitive=plan.primary.value,
-            message=result.message,
-            max_tracking_error_rad=result.max_tracking_error_rad,
+            message=message,
+            max_tracking_error_rad=(
+                tracking_rad
+                if tracking_rad is not None
+                else (max(tracked) if tracked else 0.0)
+            ),
             table_contacts=[c.to_dict() for c in self.driver.last_contacts],
             welded_vertices=self.driver.gripper.weld.history[history:],
             cube_m=tuple(float(v) for v in self.sim.cube_position()),  # type: ignore[arg-type]
             bag_top_z_m=float(self.sim.bag_positions()[:, 2].max()),
         )
-        return result
 
     def truth(self) -> Truth:
         """The task state as the physics has it (:mod:`bagbot.physics.truth`)."""

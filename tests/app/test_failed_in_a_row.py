@@ -287,3 +287,43 @@ def test_the_experiment_cli_writes_its_tables_and_names_the_stopped_run(
     assert "on the sim world" in captured.out
     summary = json.loads((out / "summary.json").read_text())
     assert summary["stopped"] and summary["rows"] == {}
+
+
+def test_a_failed_execution_logs_what_the_world_recorded_of_it_never_the_last_steps(
+    tmp_path: Path,
+) -> None:
+    """A world that records an outcome before it raises (the physics' contacts) has it logged; a stale one from the step before is not."""
+    from bagbot.sim.world import Outcome
+
+    trainer = Trainer(_config(limit=5), tmp_path / "run")
+    trainer.open_run_dir(fresh=True)
+    trainer.loop.prepare()
+    world = trainer.world
+    real = world.execute
+    calls = [0]
+
+    class Partial:
+        def to_dict(self) -> dict:
+            return {"message": "diverged", "table_contacts": [{"kind": "arm"}]}
+
+    def execute(plan):
+        calls[0] += 1
+        if calls[0] == 1:
+            return real(plan)  # leaves its outcome behind
+        if calls[0] == 2:
+            raise DriverConnectionError("127.0.0.1:30200", "connection lost")
+        world.last_outcome = Partial()
+        raise DriverConnectionError("127.0.0.1:30200", "lost mid-plan")
+
+    world.execute = execute
+    try:
+        records = [trainer.step() for _ in range(3)]
+    finally:
+        trainer.close()
+    assert records[0]["status"] == "executed"
+    assert isinstance(world.last_outcome, Partial | Outcome)
+    assert records[1]["status"] == "failed" and records[1].get("outcome") is None
+    assert records[2]["status"] == "failed"
+    assert records[2]["outcome"]["table_contacts"] == [{"kind": "arm"}]
+    logged = read_log(tmp_path / "run" / LOG_NAME).records
+    assert logged[2]["outcome"]["message"] == "diverged"

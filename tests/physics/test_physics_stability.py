@@ -8,6 +8,7 @@ logs that execution as failed, and the next set-up starts clean.
 
 from __future__ import annotations
 
+import json
 import sys
 from pathlib import Path
 
@@ -126,6 +127,10 @@ def test_the_loop_logs_a_diverged_execution_as_failed_and_the_next_set_up_runs()
         assert result.status == FAILED
         assert "PhysicsDivergedError" in result.message
         assert "unstable" in result.message
+        # what the physics saw before it diverged is on record, JSON-ready
+        assert result.outcome is not None and "unstable" in result.outcome["message"]
+        assert result.outcome["table_contacts"] == []
+        json.dumps(result.outcome, allow_nan=False)
         world.reset(seed=100, start_step=2)
         obs = loop.observe()
         statuses = {
