@@ -131,7 +131,9 @@ class PhysicsSettings(Section):
         weld_pool: Most cloth vertices one grasp holds.
         weld_reach_m: A vertex is held when it touches a fingertip, or lies within
             this of the fingertips' centre and between their heights.
-        settle_s: Simulated time the bag rests after a reset or a drop, s.
+        settle_s: Simulated time the bag rests after each plan, and after a set-up
+            made at its pose (step 2's, or any with ``reuse_setups`` off; a
+            reused set-up was settled when it was made), s.
         setup_sleep_s: Longest further rest of the set-ups (steps 1, 3, 4), s, until
             MuJoCo puts the bag to sleep (with ``sleep``; 0: none). Asleep, the
             bag costs next to nothing until the arm brings something to it. A

@@ -62,7 +62,7 @@ class MadeSetUp:
         positions_m: (V, 3) cloth vertex positions relative to the bag's origin, m.
         velocities_m_s: (V, 3) their velocities, m/s (zero when made at rest).
         cube_m: (3,) the cube's centre relative to the bag's origin, m; None:
-            the cube is not part of it (step 3's lies aside on the table).
+            the cube is not part of it (in steps 1 and 3 it lies aside on the table).
         cube_quaternion: (4,) the cube's orientation (w, x, y, z), with ``cube_m``.
     """
 
@@ -139,7 +139,8 @@ def make_opened_set_ups(world: PhysicsWorld) -> dict[int, MadeSetUp]:
     world.open_mouth(0.0)
     just_opened = MadeSetUp(*bag_state(world))
     world.driver.hold(world.settings.settle_s)
-    settle_asleep(world)
+    if not settle_asleep(world):
+        _kept_awake(world, "step 3's opened bag")
     made = {3: MadeSetUp(*bag_state(world))}
     # step 4 as an episode makes it: the just-opened bag, the cube set into the mouth
     world.clear_cell()
@@ -148,7 +149,8 @@ def make_opened_set_ups(world: PhysicsWorld) -> dict[int, MadeSetUp]:
     world.driver.set_joint_state(world.model.home_q)
     world.sim.set_cube(world.mouth_centre_m(half))
     world.driver.hold(world.settings.settle_s)
-    settle_asleep(world)
+    if not settle_asleep(world):
+        _kept_awake(world, "step 4's opened bag with its cube")
     positions, velocities = bag_state(world)
     made[4] = MadeSetUp(
         positions,
@@ -172,8 +174,20 @@ def make_folded_set_up(world: PhysicsWorld, fold_v_m: float) -> MadeSetUp:
     world.sim.set_cube((cx, cy - 0.33, world.table_z_m + half))  # aside, as placed
     world.driver.set_joint_state(world.model.home_q)
     world.driver.hold(world.settings.settle_s)
-    settle_asleep(world)
+    if not settle_asleep(world):
+        _kept_awake(world, f"step 1's folded bag (fold line {fold_v_m:g} m)")
     return MadeSetUp(*bag_state(world))
+
+
+def _kept_awake(world: PhysicsWorld, what: str) -> None:
+    """Say that a set-up kept for the whole run did not fall asleep (each placing of it will cost)."""
+    if world.settings.sleep and world.settings.setup_sleep_s > 0:
+        log.warning(
+            "%s did not fall asleep within physics.setup_sleep_s = %g s; it is kept "
+            "awake, and each episode placing it pays the cloth's contacts",
+            what,
+            world.settings.setup_sleep_s,
+        )
 
 
 def fold_levels_m(
@@ -181,14 +195,17 @@ def fold_levels_m(
 ) -> NDArray[np.float64]:
     """(levels,) the fold lines a reused step-1 set-up may take, evenly over ``fold_range_m``, m.
 
-    One level is the range's middle.
+    One level is the range's middle. The ends are levels too, so a uniform
+    draw over the range takes them half as often as an inner one (3 levels:
+    1/4, 1/2, 1/4).
     """
     if levels < 1:
         raise InvalidValueError("levels", levels, "an integer >= 1")
     lo, hi = fold_range_m
     if levels == 1:
         return np.array([(lo + hi) / 2])
-    return np.linspace(lo, hi, levels)
+    # not linspace: its inner values miss the round figures by an ulp (0.039999...)
+    return np.array([lo + (hi - lo) * k / (levels - 1) for k in range(levels)])
 
 
 def place(

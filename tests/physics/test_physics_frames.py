@@ -132,10 +132,10 @@ def test_a_reused_folded_set_up_is_the_one_made_at_that_pose(
 
     import numpy as np
 
-    for seed in (40, 41):
+    for seed in (40, 3):  # the 2 cm and the 4 cm level (the slowest to sleep)
         world.reset(seed=seed, start_step=1)
         fold = world.pose["fold_v_m"]
-        assert np.isclose(world.fold_levels_m, fold).any(), fold
+        assert np.isclose(world.fold_lines_m, fold).any(), fold
         bag_a = world.sim.bag_positions()
         states_a = (world.truth().state, perceive(world).state)
         assert states_a == (TaskState.FOLDED, TaskState.FOLDED), (seed, states_a)

@@ -470,6 +470,30 @@ def test_a_reused_folded_set_up_is_made_once_per_fold_level_and_placed_at_the_po
         world.close()
 
 
+def test_a_made_set_up_that_does_not_fall_asleep_is_named_in_a_warning(
+    caplog: pytest.LogCaptureFixture,
+) -> None:
+    """A folded level still moving when physics.setup_sleep_s runs out: kept for the run, with a warning naming the fold and the key."""
+    pytest.importorskip(
+        "mujoco", reason="the [physics] extra (mujoco) is not installed"
+    )
+    import logging
+
+    from bagbot.physics.setups import make_folded_set_up
+    from bagbot.physics.world import PhysicsWorld
+
+    settings = dataclasses.replace(PhysicsSettings(), settle_s=0.0, setup_sleep_s=0.01)
+    world = PhysicsWorld(settings=settings)
+    try:
+        with caplog.at_level(logging.WARNING, logger="bagbot.physics.setups"):
+            made = make_folded_set_up(world, 0.04)
+        assert np.any(made.velocities_m_s), "a just-folded heap moves"
+        assert "fold line 0.04 m" in caplog.text
+        assert "physics.setup_sleep_s = 0.01 s" in caplog.text
+    finally:
+        world.close()
+
+
 def test_without_reused_set_ups_the_fold_is_drawn_over_the_whole_range() -> None:
     """reuse_setups = false: step 1's fold line is the continuous draw, made at each episode as before."""
     pytest.importorskip(

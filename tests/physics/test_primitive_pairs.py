@@ -142,7 +142,8 @@ def fold_middle(world: PhysicsWorld) -> list[tuple[float, float]]:
     raises=AssertionError,
     strict=False,
     reason="not shown by this physics: at 6 tries per arm (seeds 100-105) the seam corner "
-    "gave A_bag > A_th 2/6 and the fold 1/6, from 0.10 m 2/6 and 2/6, and the folded "
+    "gave A_bag > A_th 2/6 and the fold 1/6 (so too from the fold levels' set-ups), "
+    "from 0.10 m 2/6 and 2/6, and the folded "
     "stack's centre 3/6: a limp bag released in the air lands above A_th about a third "
     "of the time wherever it was held; with air_drag 0.6 1/6 against 2/6, 1.5 2/6 "
     "against 1/6, with bending too 2/6 against 2/6 (the first two seeds, the slow "
