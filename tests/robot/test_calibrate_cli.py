@@ -131,8 +131,9 @@ def test_calibrate_collects_with_the_arm(rosbridge, tmp_path, capsys):
             "--yes",
         ]
     )
-    out = capsys.readouterr().out
-    assert code == 0, out
+    cap = capsys.readouterr()
+    out = cap.out
+    assert code == 0, out + cap.err
     assert (
         len(server.record.goals) == 5
         and [s for _, s in server.record.results] == [4] * 5
