@@ -147,10 +147,12 @@ def training_steps(
             watch_segments(trainer.world, segments)
         try:
             while not trainer.finished():
+                made0 = len(trainer.world.info()["made_set_ups"])
                 n0, t0, c0 = sim.steps, time.perf_counter(), time.process_time()
                 record = trainer.step()
                 rows.append(
                     {
+                        "made": len(trainer.world.info()["made_set_ups"]) - made0,
                         "stage": int(record.get("stage", 0)),
                         "wall": time.perf_counter() - t0,
                         "cpu": time.process_time() - c0,
@@ -224,7 +226,12 @@ def main() -> int:
         f" {'sim s':>8} {'RTF':>5}  status"
     )
     for r in rows:
-        label = f"s{r['stage']}"
+        # a step that made a set-up kept for the run pays for it once (reuse_setups)
+        label = f"s{r['stage']}" + (
+            f" (made {r['made']} set-up{'s' if r['made'] > 1 else ''})"
+            if r["made"]
+            else ""
+        )
         print(
             f"{label:<{width}} {r['cpu']:11.1f} {r['wall']:6.1f} {r['sim']:8.1f}"
             f" {r['sim'] / max(r['cpu'], 1e-9):5.2f}  {r['status']}"

@@ -377,6 +377,11 @@ class PhysicsWorld:
             "settings": self.settings.to_dict(),
             "sim_time_s": round(self.sim.time_s, 3),
             "physics_steps": self.sim.steps,
+            # the set-ups made so far, kept for the run (reuse_setups)
+            "made_set_ups": sorted(
+                [f"step {k}" for k in self._opened]
+                + [f"step 1, fold {self.fold_lines_m[k]:g} m" for k in self._folded]
+            ),
         }
 
     def close(self) -> None:

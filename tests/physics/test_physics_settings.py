@@ -466,6 +466,10 @@ def test_a_reused_folded_set_up_is_made_once_per_fold_level_and_placed_at_the_po
             assert np.allclose(got, want, atol=1e-9), seed
         assert sorted(made) == sorted(seen), "each level made once, when first drawn"
         assert len(seen) == 2
+        assert world.info()["made_set_ups"] == [
+            "step 1, fold 0.02 m",
+            "step 1, fold 0.06 m",
+        ]
     finally:
         world.close()
 
