@@ -92,6 +92,23 @@ def bag_origin_m(world: PhysicsWorld) -> NDArray[np.float64]:
     return np.array([*world.table_center_m, world.table_z_m])
 
 
+#: How far the cube lies from the bag's centre toward the robot's right, m (the scene's too).
+CUBE_ASIDE_M = 0.33
+
+
+def cube_aside_m(
+    world: PhysicsWorld, shift_m: NDArray | tuple[float, float] = (0.0, 0.0)
+) -> tuple[float, float, float]:
+    """(3,) the cube's centre, on the table beside the bag shifted by ``shift_m`` (2,), m."""
+    cx, cy = world.table_center_m
+    half = world.settings.cube_size_m / 2
+    return (
+        float(cx + shift_m[0]),
+        float(cy + shift_m[1] - CUBE_ASIDE_M),
+        world.table_z_m + half,
+    )
+
+
 def bag_state(world: PhysicsWorld) -> tuple[NDArray, NDArray]:
     """(V, 3) cloth positions in the bag's frame, m, and velocities, m/s, of one instant."""
     world.sim.forward()  # after a step, positions lag the velocities by one step
@@ -130,8 +147,7 @@ def make_opened_set_ups(world: PhysicsWorld) -> dict[int, MadeSetUp]:
     makes the same ones.
     """
     half = world.settings.cube_size_m / 2
-    cx, cy = world.table_center_m
-    aside = (cx, cy - 0.33, world.table_z_m + half)
+    aside = cube_aside_m(world)
     world.clear_cell()
     world.sim.set_bag_offsets(world.layout_offsets(3, np.zeros(2), 0.0))
     world.sim.set_cube(aside)
@@ -167,11 +183,9 @@ def make_folded_set_up(world: PhysicsWorld, fold_v_m: float) -> MadeSetUp:
     Made from the compiled initial state and no random draw, so a resumed run
     makes the same one.
     """
-    half = world.settings.cube_size_m / 2
-    cx, cy = world.table_center_m
     world.clear_cell()
     world.sim.set_bag_offsets(world.layout_offsets(1, np.zeros(2), 0.0, fold_v_m))
-    world.sim.set_cube((cx, cy - 0.33, world.table_z_m + half))  # aside, as placed
+    world.sim.set_cube(cube_aside_m(world))  # aside, as placed
     world.driver.set_joint_state(world.model.home_q)
     world.driver.hold(world.settings.settle_s)
     if not settle_asleep(world):

@@ -37,6 +37,7 @@ from bagbot.physics.driver import PhysicsDriver
 from bagbot.physics.settings import PhysicsSettings
 from bagbot.physics.setups import (
     MadeSetUp,
+    cube_aside_m,
     fold_levels_m,
     make_folded_set_up,
     make_opened_set_ups,
@@ -294,7 +295,7 @@ class PhysicsWorld:
             self.sim.set_bag_offsets(self.layout_offsets(start_step, shift, yaw, fold))
         cx, cy = self.table_center_m[0] + shift[0], self.table_center_m[1] + shift[1]
         half = self.settings.cube_size_m / 2
-        self.sim.set_cube((cx, cy - 0.33, self.table_z_m + half))
+        self.sim.set_cube(cube_aside_m(self, shift))
         self.driver.set_joint_state(self.model.home_q)
         if start_step in (3, 4) and not opened:
             self.open_mouth(yaw)
