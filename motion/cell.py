@@ -11,6 +11,7 @@ of them, either at the top level (a file of cell keys only) or under a
     workspace_min_m = [0.25, -0.45, 0.0]
     joint_velocity_scale = 0.3
     gripper = "2f85"        # a name of motion/data/grippers.toml (default "3f")
+    home_q_rad = [0.0, 0.1, 0.0, -1.6, 0.0, 1.4, 0.0]   # where the arm waits
 
 A file with any table is a cell-config file: only its ``[cell]`` table is
 the cell (:func:`cell_table` decides this for every reader of the file).
@@ -35,6 +36,10 @@ log = logging.getLogger(__name__)
 
 _VECTOR_KEYS = ("workspace_min_m", "workspace_max_m")
 _TEXT_KEYS = ("gripper",)
+#: Keys holding one joint position per joint (7 values, radians), or nothing.
+_JOINT_KEYS = ("home_q_rad",)
+#: A joint position farther than this from zero is no iiwa's, rad.
+MAX_JOINT_RAD = 2 * math.pi
 #: The tables of a cell-config file (docs/running-on-the-robot.md); the real world reads them all.
 CONFIG_TABLES = ("calibration", "camera", "cell", "driver", "gate", "gripper")
 #: No coordinate of the cell lies farther than this from the base (reach: 0.82 m).
@@ -74,6 +79,12 @@ class Cell:
         table_tilt_tolerance_deg: ... or when the measured table is tilted more
             than this, degrees (0.3: a tilt that alone moves the plane by under
             3 mm at the default box's farthest corner, 0.54 m from its centre).
+        home_q_rad: The waiting pose every plan starts and ends at, (7,) joint
+            positions in radians; None: the arm's data home
+            (``motion/data/iiwa14_limits.toml``). Where the arm waits is the
+            cell's choice: clear of the table, the bag and the camera's view.
+            ``RobotModel.load`` checks it against the joint limits (minus the
+            guard band) and the table (every sphere above its margin).
     """
 
     table_z_m: float = 0.0
@@ -90,6 +101,7 @@ class Cell:
     gripper_mount_m: float = 0.0
     table_tolerance_m: float = 0.003
     table_tilt_tolerance_deg: float = 0.3
+    home_q_rad: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.gripper, str):
@@ -109,6 +121,10 @@ class Cell:
         for f in fields(self):
             value = getattr(self, f.name)
             if f.name in _TEXT_KEYS:
+                continue
+            if f.name in _JOINT_KEYS:
+                if value is not None:
+                    object.__setattr__(self, f.name, _joint_vector(f.name, value))
                 continue
             if f.name in _VECTOR_KEYS:
                 if len(value) != 3:
@@ -199,7 +215,29 @@ class Cell:
         d = asdict(self)
         for key in _VECTOR_KEYS:
             d[key] = list(d[key])
+        for key in _JOINT_KEYS:
+            if d[key] is not None:
+                d[key] = list(d[key])
         return d
+
+
+def _joint_vector(key: str, value: Any) -> tuple[float, ...]:
+    """``value`` as 7 finite joint positions (rad), else InvalidValueError naming ``key``."""
+    expected = "7 finite joint positions in radians (A1..A7)"
+    if isinstance(value, str | bytes) or not hasattr(value, "__len__"):
+        raise InvalidValueError(key, value, expected)
+    if len(value) != 7:
+        raise InvalidValueError(key, value, f"{expected}, got {len(value)}")
+    for v in value:
+        if (
+            isinstance(v, bool)
+            or not isinstance(v, int | float)
+            or not math.isfinite(v)
+        ):
+            raise InvalidValueError(key, value, expected)
+        if abs(v) > MAX_JOINT_RAD:
+            raise InvalidValueError(key, value, f"{expected}, each within +-2 pi")
+    return tuple(float(v) for v in value)
 
 
 def _positive_fraction(key: str, value: float) -> None:
@@ -267,6 +305,18 @@ def cell_from_dict(data: dict[str, Any], source: str = "<dict>") -> Cell:
             if not isinstance(value, list | tuple) or len(value) != 3:
                 raise ConfigError(
                     source, f"expected a list of 3 numbers, got {value!r}", key
+                )
+            if not all(
+                isinstance(v, int | float) and not isinstance(v, bool) for v in value
+            ):
+                raise ConfigError(source, f"expected numbers, got {value!r}", key)
+            kwargs[key] = tuple(float(v) for v in value)
+        elif key in _JOINT_KEYS:
+            if not isinstance(value, list) or len(value) != 7:
+                raise ConfigError(
+                    source,
+                    f"expected a list of 7 joint positions (rad), got {value!r}",
+                    key,
                 )
             if not all(
                 isinstance(v, int | float) and not isinstance(v, bool) for v in value

@@ -161,7 +161,58 @@ class RobotModel:
         if names != JOINT_NAMES:
             raise ConfigError(str(path), f"joints {names}, expected {JOINT_NAMES}")
         a_max, home_q = load_joint_data()
-        return cls(model, cell, collision_spheres(cell, path), a_max, home_q, urdf=path)
+        if cell.home_q_rad is not None:  # the cell's own waiting pose
+            home_q = np.asarray(cell.home_q_rad, dtype=float)
+        robot = cls(
+            model, cell, collision_spheres(cell, path), a_max, home_q, urdf=path
+        )
+        if cell.home_q_rad is not None:
+            robot.check_home()
+        return robot
+
+    def check_home(self) -> None:
+        """InvalidValueError naming ``home_q_rad`` when the home is outside the limits, box or near the table.
+
+        Every plan starts and ends at the home, so it must pass what the plan
+        check asks of any configuration: inside the joint limits minus the
+        guard band, the TCP inside the workspace box, every sphere above the
+        table plus its margin.
+        """
+        q, band = self.home_q, self.cell.guard_band_rad
+        lo, hi = self.q_min + band, self.q_max - band
+        out = [
+            f"{name} {v:.4f} not in [{a:.4f}, {b:.4f}]"
+            for name, v, a, b in zip(self.joint_names, q, lo, hi, strict=True)
+            if not a <= v <= b
+        ]
+        if out:
+            raise InvalidValueError(
+                "home_q_rad",
+                q.tolist(),
+                f"joint positions inside the limits minus the guard band "
+                f"({band} rad): {'; '.join(out)}",
+            )
+        tcp = self.tcp_position(q)
+        if not self.cell.in_workspace(tcp):
+            raise InvalidValueError(
+                "home_q_rad",
+                q.tolist(),
+                f"a TCP inside the workspace box {list(self.cell.workspace_min_m)} .. "
+                f"{list(self.cell.workspace_max_m)} m; it is at "
+                f"{[round(float(v), 4) for v in tcp]} m",
+            )
+        clear = self.clearances(q)
+        low = [
+            f"{self.sphere_names[i]} {clear[i] * 100:.1f} cm"
+            for i in np.flatnonzero(clear < 0.0)
+        ]
+        if low:
+            raise InvalidValueError(
+                "home_q_rad",
+                q.tolist(),
+                f"every sphere above the table plus table_margin_m="
+                f"{self.cell.table_margin_m} m; below it: {', '.join(low)}",
+            )
 
     # -- single quantities -------------------------------------------------
     def check_q(self, q: NDArray) -> NDArray[np.float64]:

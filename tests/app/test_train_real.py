@@ -19,10 +19,12 @@ import pytest
 from bagbot.cli.main import main
 from bagbot.cli.run_options import config_from_args
 from bagbot.cli.train_cmd import add_parser
+from motion.robot_data import load_joint_data
 from plugins.errors import BagbotError
 
 ROBOT_TESTS = Path(__file__).resolve().parents[1] / "robot"
-HOME = np.array([0.0, 0.785398, 0.0, -1.5708, 0.0, 0.0, 0.0])
+#: The arm's default home (the peers start there, as a real arm waits at it).
+HOME = load_joint_data()[1]
 
 
 def _train_args(argv: list[str]):

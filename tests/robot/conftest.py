@@ -6,12 +6,14 @@ import sys
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
-import numpy as np
 import pytest
+
+from motion.robot_data import load_joint_data
 
 sys.path.insert(0, str(Path(__file__).parent))
 
-HOME = np.array([0.0, 0.785398, 0.0, -1.5708, 0.0, 0.0, 0.0])
+#: The arm's default home (the peers start there, as a real arm waits at it).
+HOME = load_joint_data()[1]
 
 
 @pytest.fixture

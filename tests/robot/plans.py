@@ -12,6 +12,7 @@ import numpy as np
 
 from motion.check import certify, checker_for
 from motion.plan import GripperCommand, GripperEvent, Plan, Segment
+from motion.robot_data import load_joint_data
 from motion.trajectory import Trajectory
 from plugins.states import Primitive
 
@@ -28,7 +29,8 @@ FAST = dict(
     cancel_timeout_s=1.0,
 )
 
-HOME = np.array([0.0, 0.785398, 0.0, -1.5708, 0.0, 0.0, 0.0])
+#: The arm's default home (the peers start there, as a real arm waits at it).
+HOME = load_joint_data()[1]
 
 
 def cosine_move(

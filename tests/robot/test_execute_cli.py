@@ -54,6 +54,27 @@ def test_home_moves_back_with_a_checked_joint_move(rosbridge):
     assert np.allclose(server.arm.snapshot()[0], HOME, atol=1e-6)
 
 
+def test_home_goes_to_the_cells_own_home(rosbridge, tmp_path):
+    """``execute home --cell-config`` with ``[cell] home_q_rad``: the arm ends at that home."""
+    home = [
+        -0.7,
+        0.5,
+        0.0,
+        -1.05,
+        0.0,
+        1.6,
+        0.0,
+    ]  # beside the bag, tool down, 0.41 m up
+    cell = tmp_path / "cell.toml"
+    cell.write_text(f"[cell]\nhome_q_rad = {home}\n", encoding="utf-8")
+    start = np.asarray(home)
+    start[[0, 3]] += 0.1  # 0.1 rad off, toward the box's middle
+    server = rosbridge(q0=start)
+    code = main([*args_for(server, "home"), "--cell-config", str(cell), "--yes"])
+    assert code == 0
+    assert np.allclose(server.arm.snapshot()[0], home, atol=1e-6)
+
+
 def test_without_yes_nothing_moves(rosbridge, capsys):
     """No terminal to confirm on: the answer is no, exit 1, no goal sent."""
     server = rosbridge(q0=HOME - 0.1)
