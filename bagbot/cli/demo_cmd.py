@@ -23,8 +23,9 @@ from pathlib import Path
 
 from bagbot import experiments, report
 from bagbot.cli.checks import MAX_SEED, check_output_dir, comma_ints, flag_int
-from bagbot.cli.experiment_cmd import write_outputs
+from bagbot.cli.experiment_cmd import report_stopped, write_outputs
 from bagbot.cli.run_options import print_json, quiet_refused_plans
+from bagbot.cli.train_cmd import EXIT_STOPPED
 from plugins.errors import ConfigError
 
 #: The deep baselines of the demo's table (run when the [baselines] extra is installed).
@@ -135,13 +136,14 @@ def run(args: argparse.Namespace) -> int:
                 "settings": summary["settings"],
                 "bags": summary["bags"],
                 "unavailable": summary["unavailable"],
+                "stopped": summary["stopped"],
                 "rows": {
                     k: {kk: vv for kk, vv in v.items() if kk != "curves"}
                     for k, v in summary["rows"].items()
                 },
             }
         )
-        return 0
+        return EXIT_STOPPED if summary["stopped"] else 0
     s = summary["settings"]
     print(
         "bagbot demo: Pi-learning (Ours), Q-learning and the deep baselines on the simulated Bag 1 - rendered RGB-D, "
@@ -154,7 +156,8 @@ def run(args: argparse.Namespace) -> int:
     print(
         "the full matrix over several seeds: bagbot experiment paper --seeds 5 --jobs 2"
     )
-    return 0
+    # a run that max_failed_in_a_row stopped is not in the tables: said, exit 2
+    return report_stopped(summary)
 
 
 def _run_seeded(

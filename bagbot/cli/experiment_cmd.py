@@ -151,6 +151,11 @@ def run(args: argparse.Namespace) -> int:
     )
     print(report.all_tables(summary))
     print(f"\nwrote {files['summary']} and {files['figure']}")
-    for message in summary["stopped"]:  # left out of the tables: said last, on stderr
+    return report_stopped(summary)
+
+
+def report_stopped(summary: dict[str, Any]) -> int:
+    """Name each stopped run on stderr (left out of the tables: said last); the exit code."""
+    for message in summary["stopped"]:
         print(f"bagbot: error: {message}; not in the tables", file=sys.stderr)
     return EXIT_STOPPED if summary["stopped"] else 0

@@ -289,6 +289,28 @@ def test_the_experiment_cli_writes_its_tables_and_names_the_stopped_run(
     assert summary["stopped"] and summary["rows"] == {}
 
 
+def test_the_demo_names_its_stopped_runs_and_exits_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """`bagbot demo` whose runs all stop: its outputs are written, a line names each stopped run, exit 2."""
+    import json
+
+    _lose_every_execution(monkeypatch)
+    out = tmp_path / "out"
+    code = main(["demo", "--budgets", "1", "--out", str(out)])
+    captured = capsys.readouterr()
+    assert code == 2
+    err = [line for line in captured.err.splitlines() if line.startswith("bagbot:")]
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["stopped"] and len(err) == len(summary["stopped"])
+    assert "experiment row pi-learning, 1 steps per state, seed 0" in err[0]
+    assert all("not in the tables" in line for line in err)
+    # --json says the same, with the same exit code
+    code = main(["demo", "--budgets", "1", "--out", str(tmp_path / "j"), "--json"])
+    document = json.loads(capsys.readouterr().out)
+    assert code == 2 and document["stopped"] == summary["stopped"]
+
+
 def test_a_failed_execution_logs_what_the_world_recorded_of_it_never_the_last_steps(
     tmp_path: Path,
 ) -> None:
