@@ -148,6 +148,7 @@ def make_opened_set_ups(world: PhysicsWorld) -> dict[int, MadeSetUp]:
     """
     half = world.settings.cube_size_m / 2
     aside = cube_aside_m(world)
+    log.info("making steps 3 and 4's opened bag once for the run")
     world.clear_cell()
     world.sim.set_bag_offsets(world.layout_offsets(3, np.zeros(2), 0.0))
     world.sim.set_cube(aside)
@@ -183,13 +184,18 @@ def make_folded_set_up(world: PhysicsWorld, fold_v_m: float) -> MadeSetUp:
     Made from the compiled initial state and no random draw, so a resumed run
     makes the same one.
     """
+    what = f"step 1's folded bag (fold line {fold_v_m:g} m)"
+    # the first step that draws a level pays for it: say why that step is long
+    log.info("making %s once for the run", what)
     world.clear_cell()
     world.sim.set_bag_offsets(world.layout_offsets(1, np.zeros(2), 0.0, fold_v_m))
     world.sim.set_cube(cube_aside_m(world))  # aside, as placed
     world.driver.set_joint_state(world.model.home_q)
+    t0 = world.sim.data.time
     world.driver.hold(world.settings.settle_s)
     if not settle_asleep(world):
-        _kept_awake(world, f"step 1's folded bag (fold line {fold_v_m:g} m)")
+        _kept_awake(world, what)
+    log.info("made %s in %.1f s of simulated time", what, world.sim.data.time - t0)
     return MadeSetUp(*bag_state(world))
 
 

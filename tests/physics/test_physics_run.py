@@ -1,8 +1,9 @@
 """A training run on the MuJoCo world end to end: killed, resumed, the same as unbroken, then evaluated.
 
 Issue 14, item 6, and DESIGN.md invariant 4 on the physics world: `bagbot
-train --world mujoco` SIGKILLed after its second record and resumed holds the
-same records and learner as the run left alone (each step starts from the
+train --world mujoco` SIGKILLed while its first step makes a fold level, resumed,
+SIGKILLed after its second record and resumed again holds the same records and
+learner as the run left alone (each step starts from the
 set-up of its state, so the physics state needs no checkpoint), and `bagbot
 evaluate` reads the run and prints its table, on its own bag and on Bag 2.
 One step per state: about 300 s of CPU in all (the two runs and two
@@ -45,13 +46,34 @@ def _log_lines(run_dir: Path) -> int:
 def test_a_killed_mujoco_run_resumes_to_the_unbroken_one_and_evaluates(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    """SIGKILL after the second record, `--resume`: the records and learner of an unbroken run; evaluate prints the table."""
+    """SIGKILL while a fold level is made, then after the second record, `--resume`: the unbroken run's records; evaluate prints the table."""
     require_offscreen_gl()
     killed = tmp_path / "killed"
+    # first killed while the first step makes its fold level (kept in memory
+    # only): nothing of it is on record, and the resumed run makes it again
+    making = tmp_path / "making.err"
+    with making.open("wb") as sink:
+        proc = subprocess.Popen(
+            [*train_cmd(*ARGS, "-v"), "--run-dir", str(killed)],
+            env=env(),
+            stdout=subprocess.DEVNULL,
+            stderr=sink,
+        )
+    deadline = time.monotonic() + 600
+    while b"making step 1's folded bag" not in making.read_bytes():
+        assert proc.poll() is None, making.read_text()[-2000:]
+        assert time.monotonic() < deadline, "no fold level made in 600 s"
+        time.sleep(0.05)
+    time.sleep(2.0)  # inside the making (it takes 20-60 s of CPU)
+    assert b"made step 1's folded bag" not in making.read_bytes()
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert _log_lines(killed) == 0
+    # then killed after its second record
     err = tmp_path / "first.err"  # a file, not a pipe nobody reads while we poll
     with err.open("wb") as sink:
         proc = subprocess.Popen(
-            [*train_cmd(*ARGS), "--run-dir", str(killed)],
+            train_cmd("--resume", str(killed)),
             env=env(),
             stdout=subprocess.DEVNULL,
             stderr=sink,
