@@ -26,6 +26,7 @@ from motion.cell import Cell, cell_from_dict, cell_table
 from motion.gate import GateSettings, gate_settings_from_dict
 from perception.geometry import CameraSettings
 from plugins.checks import read_document
+from plugins.errors import ConfigError, InvalidValueError
 
 
 @dataclass(frozen=True)
@@ -57,7 +58,7 @@ def load_real_config(path: str | Path | None, flat_ok: bool = False) -> RealCell
         data = {}
     camera_table = data.get("camera", {})
     return RealCellConfig(
-        cell=cell_from_dict(cell_keys, source=f"{p} [cell]"),
+        cell=_checked_home(cell_from_dict(cell_keys, source=f"{p} [cell]"), p),
         camera=CameraSettings.from_dict(camera_table, source=f"{p} [camera]"),
         driver=dict(data.get("driver", {})),
         gripper=dict(data.get("gripper", {})),
@@ -65,6 +66,19 @@ def load_real_config(path: str | Path | None, flat_ok: bool = False) -> RealCell
         calibrated="T_base_camera" in camera_table,
         source=str(p),
     )
+
+
+def _checked_home(cell: Cell, path: Path) -> Cell:
+    """``cell``, its ``home_q_rad`` checked on the arm's model now: a refusal names the file."""
+    if cell.home_q_rad is None:
+        return cell
+    from motion.model import RobotModel
+
+    try:
+        RobotModel.load(cell)
+    except InvalidValueError as exc:
+        raise ConfigError(f"{path} [cell]", exc.expected, "home_q_rad") from None
+    return cell
 
 
 def run_cell(config: Any, run_dir: str | Path = "") -> Cell:

@@ -207,7 +207,8 @@ def main() -> int:
     print(f"load average before: {' '.join(f'{v:.1f}' for v in os.getloadavg())}")
     if args.config is not None:
         print(f"[physics] of {args.config}: {base.physics.to_dict()}")
-        if base.physics.cell_config:  # what a cell changes (its home, gripper) is not in [physics]
+        # what a cell changes (its home, gripper) is not in [physics]
+        if base.physics.cell_config:
             print(f"[cell] of {base.physics.cell_config}: {world.cell.to_dict()}")
     print(
         f"{'physics, dt = %g ms' % (dt * 1e3):<{width}} {'steps/CPU s':>11} {'RTF':>6}"

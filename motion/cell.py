@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import logging
 import math
+import numbers
 from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
 from typing import Any
@@ -83,8 +84,9 @@ class Cell:
             positions in radians; None: the arm's data home
             (``motion/data/iiwa14_limits.toml``). Where the arm waits is the
             cell's choice: clear of the table, the bag and the camera's view.
-            ``RobotModel.load`` checks it against the joint limits (minus the
-            guard band) and the table (every sphere above its margin).
+            ``RobotModel.load`` (and ``bagbot.cell_config``) checks it against the
+            joint limits (minus the guard band), the workspace box (its TCP
+            inside) and the table (every sphere above its margin).
     """
 
     table_z_m: float = 0.0
@@ -228,15 +230,16 @@ def _joint_vector(key: str, value: Any) -> tuple[float, ...]:
         raise InvalidValueError(key, value, expected)
     if len(value) != 7:
         raise InvalidValueError(key, value, f"{expected}, got {len(value)}")
-    for v in value:
-        if (
-            isinstance(v, bool)
-            or not isinstance(v, int | float)
-            or not math.isfinite(v)
-        ):
-            raise InvalidValueError(key, value, expected)
+    for i, v in enumerate(value):
+        joint = f"A{i + 1}"
+        if isinstance(v, bool) or not isinstance(v, numbers.Real):
+            raise InvalidValueError(key, value, f"{expected}; {joint} is {v!r}")
+        if not math.isfinite(v):
+            raise InvalidValueError(key, value, f"{expected}; {joint} is {v}")
         if abs(v) > MAX_JOINT_RAD:
-            raise InvalidValueError(key, value, f"{expected}, each within +-2 pi")
+            raise InvalidValueError(
+                key, value, f"{expected}, each within +-2 pi; {joint} is {v}"
+            )
     return tuple(float(v) for v in value)
 
 
@@ -312,7 +315,9 @@ def cell_from_dict(data: dict[str, Any], source: str = "<dict>") -> Cell:
                 raise ConfigError(source, f"expected numbers, got {value!r}", key)
             kwargs[key] = tuple(float(v) for v in value)
         elif key in _JOINT_KEYS:
-            if not isinstance(value, list) or len(value) != 7:
+            if value is None:  # to_dict's unset
+                continue
+            if not isinstance(value, list | tuple) or len(value) != 7:
                 raise ConfigError(
                     source,
                     f"expected a list of 7 joint positions (rad), got {value!r}",

@@ -175,6 +175,7 @@ def make_opened_set_ups(world: PhysicsWorld) -> dict[int, MadeSetUp]:
         world.sim.cube_position() - bag_origin_m(world),
         world.sim.cube_quaternion(),
     )
+    log.info("made steps 3 and 4's opened bag")
     return made
 
 

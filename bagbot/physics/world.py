@@ -418,11 +418,13 @@ class PhysicsWorld:
         if not isinstance(saved, dict):
             raise StateFileError("<world state>", f"cell {saved!r} is not a table")
         now = self._cell_fields()
-        # only the fields the checkpoint has: one a later version adds is no change
+        # a field the checkpoint lacks (added by a later version) had its
+        # default then: a cell file that sets it now is a change
+        default = json.loads(json.dumps(Cell().to_dict()))
         changed = [
-            f"{key} {saved[key]!r} -> {now.get(key)!r}"
-            for key in sorted(saved)
-            if saved[key] != now.get(key)
+            f"{key} {saved.get(key, default.get(key))!r} -> {now.get(key)!r}"
+            for key in sorted(set(saved) | set(now))
+            if saved.get(key, default.get(key)) != now.get(key)
         ]
         if changed:
             path = self.settings.cell_config or "(none: the default cell)"

@@ -8,7 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from motion.cell import Cell, load_cell
+from bagbot.cell_config import load_real_config
+from motion.cell import Cell, cell_from_dict, load_cell
 from motion.model import RobotModel
 from motion.planner import Planner
 from motion.robot_data import load_joint_data
@@ -69,10 +70,10 @@ def test_a_malformed_home_is_refused_by_name(value, says: str) -> None:
     assert info.value.name == "home_q_rad"
 
 
-def test_a_home_outside_the_joint_limits_is_refused_naming_the_joint() -> None:
-    """A2 at 2.1 rad (limit 2.094 rad minus the guard band): refused on load, lbr_A2 named."""
-    cell = Cell(home_q_rad=(0.0, 2.1, 0.0, -1.0, 0.0, 0.0, 0.0))
-    with pytest.raises(InvalidValueError, match=r"lbr_A2 2\.1000 not in") as info:
+def test_a_home_inside_the_guard_band_is_refused_naming_the_joint() -> None:
+    """A2 at 2.07 rad, inside its 2.094 rad limit but not its 0.05 rad guard band: refused on load, lbr_A2 named."""
+    cell = Cell(home_q_rad=(0.0, 2.07, 0.0, -1.0, 0.0, 0.0, 0.0))
+    with pytest.raises(InvalidValueError, match=r"lbr_A2 2\.0700 not in") as info:
         RobotModel.load(cell)
     assert info.value.name == "home_q_rad"
 
@@ -102,6 +103,35 @@ def test_a_home_near_the_table_is_refused_naming_the_spheres() -> None:
         RobotModel.load(Cell(home_q_rad=low))
     assert info.value.name == "home_q_rad"
     assert "finger" in str(info.value) or "tip" in str(info.value)
+
+
+def test_a_malformed_joint_is_named(tmp_path) -> None:
+    """NaN at A3: the message says which joint; numpy numbers are numbers."""
+    with pytest.raises(InvalidValueError, match="A3 is nan"):
+        Cell(home_q_rad=(0.0, 0.1, math.nan, -1.6, 0.0, 1.4, 0.0))
+    assert Cell(home_q_rad=np.asarray(CLEAR_HOME, dtype=np.float32)).home_q_rad == (
+        pytest.approx(CLEAR_HOME, abs=1e-6)
+    )
+
+
+def test_the_cell_reads_back_what_it_writes() -> None:
+    """cell_from_dict(cell.to_dict()) is the cell, with the home unset or set."""
+    for cell in (Cell(), Cell(home_q_rad=CLEAR_HOME)):
+        assert cell_from_dict(cell.to_dict()) == cell
+
+
+def test_a_cell_config_with_an_unsafe_home_is_refused_naming_the_file(tmp_path) -> None:
+    """A home near the table in a cell config: ConfigError naming the file and home_q_rad, when read."""
+    p = tmp_path / "cell.toml"
+    low = [0.0, 0.82, 0.0, -1.5708, 0.0, 0.785398, 0.0]
+    p.write_text(f"[cell]\nhome_q_rad = {low}\n", encoding="utf-8")
+    with pytest.raises(ConfigError, match="table_margin_m") as info:
+        load_real_config(
+            p
+        )  # the real world's, the physics world's and calibrate's reader
+    assert info.value.key == "home_q_rad" and "cell.toml [cell]" in str(info.value)
+    with pytest.raises(InvalidValueError, match="table_margin_m"):
+        RobotModel.load(load_cell(p))  # a flat reader (dry-run): refused at the model
 
 
 def test_a_cell_file_with_a_short_home_names_the_file_and_key(tmp_path) -> None:

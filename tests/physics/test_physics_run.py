@@ -59,15 +59,17 @@ def test_a_killed_mujoco_run_resumes_to_the_unbroken_one_and_evaluates(
             stdout=subprocess.DEVNULL,
             stderr=sink,
         )
-    deadline = time.monotonic() + 600
-    while b"making step 1's folded bag" not in making.read_bytes():
-        assert proc.poll() is None, making.read_text()[-2000:]
-        assert time.monotonic() < deadline, "no fold level made in 600 s"
-        time.sleep(0.05)
-    time.sleep(2.0)  # inside the making (it takes 20-60 s of CPU)
-    assert b"made step 1's folded bag" not in making.read_bytes()
-    proc.send_signal(signal.SIGKILL)
-    proc.wait()
+    try:
+        deadline = time.monotonic() + 600
+        while b"making step 1's folded bag" not in making.read_bytes():
+            assert proc.poll() is None, making.read_text()[-2000:]
+            assert time.monotonic() < deadline, "no fold level made in 600 s"
+            time.sleep(0.05)
+        time.sleep(2.0)  # inside the making (it takes 20-60 s of CPU)
+        assert b"made step 1's folded bag" not in making.read_bytes()
+    finally:  # killed whatever happened: no orphan holds the run directory
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
     assert _log_lines(killed) == 0
     # then killed after its second record
     err = tmp_path / "first.err"  # a file, not a pipe nobody reads while we poll

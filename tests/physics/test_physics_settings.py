@@ -399,6 +399,35 @@ def test_a_resumed_world_refuses_another_cell_by_name() -> None:
         world.close()
 
 
+def test_a_run_saved_before_home_q_rad_existed_is_refused_on_a_cell_that_sets_one() -> (
+    None
+):
+    """A checkpoint's cell without home_q_rad had the default home: a cell file setting one now is a change, named."""
+    pytest.importorskip(
+        "mujoco", reason="the [physics] extra (mujoco) is not installed"
+    )
+    import json
+
+    from bagbot.physics.world import PhysicsWorld
+    from motion.cell import Cell
+
+    world = PhysicsWorld()
+    try:
+        older = json.loads(json.dumps(world.state_dict()))
+        del older["cell"]["home_q_rad"]  # as a version before the key saved it
+        world.load_state_dict(older)  # the default cell: the same home
+    finally:
+        world.close()
+    home = (-0.7, 0.5, 0.0, -1.05, 0.0, 1.6, 0.0)
+    world = PhysicsWorld(cell=Cell(home_q_rad=home))
+    try:
+        with pytest.raises(ConfigError, match="home_q_rad None -> ") as err:
+            world.load_state_dict(older)
+        assert err.value.key == "physics.cell_config"
+    finally:
+        world.close()
+
+
 @pytest.mark.parametrize("table_z_m", [0.0, -0.05])
 def test_a_reused_set_up_is_placed_in_the_bags_frame(
     table_z_m: float, monkeypatch: pytest.MonkeyPatch
