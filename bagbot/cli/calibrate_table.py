@@ -82,9 +82,13 @@ def new_cell_values(cell: Cell, z_m: float) -> dict[str, Any]:
     lo = cell.workspace_min_m
     if lo[2] < z_m:
         values["workspace_min_m"] = [lo[0], lo[1], z_m]
-    cell.with_overrides(
+    new = cell.with_overrides(
         **{k: tuple(v) if isinstance(v, list) else v for k, v in values.items()}
     )  # validated like any cell before anything is written
+    if new.home_q_rad is not None:  # the cell's home must stay clear of the new table
+        from motion.model import RobotModel
+
+        RobotModel.load(new)
     return values
 
 

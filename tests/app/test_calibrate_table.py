@@ -107,6 +107,18 @@ def test_a_table_above_the_workspace_floor_raises_the_floor(tmp_path, cell, caps
     assert "workspace_min_m z raised from 0.0000" in out
 
 
+def test_a_table_that_leaves_the_cells_home_unsafe_is_refused(tmp_path, cell, capsys):
+    """A home 7.7 mm clear of a table at 0 and a table measured 12 mm up: refused naming home_q_rad, the file unchanged."""
+    home = [0.0, 0.77, 0.0, -1.5708, 0.0, 0.785398, 0.0]  # tool down, TCP 5.5 cm up
+    cell.write_text(CELL.replace("[cell]\n", f"[cell]\nhome_q_rad = {home}\n", 1))
+    before = cell.read_text()
+    assert load_real_config(cell).cell.home_q_rad == tuple(home)  # clear at z = 0
+    code = calibrate(cell, render_table(tmp_path, 0.012))
+    err = capsys.readouterr().err
+    assert code == 2 and "home_q_rad" in err and "table_margin_m" in err
+    assert cell.read_text() == before
+
+
 def test_a_tilt_above_tolerance_is_reported(tmp_path, cell, capsys):
     """A 1.5 deg tilt is written but flagged: a real run will refuse to start."""
     assert calibrate(cell, render_table(tmp_path, -0.003, 1.5)) == 0
