@@ -22,18 +22,23 @@ The process pins itself to one core (the last one it may use, or
 shared machine stretches.
 
     .venv/bin/python benchmarks/physics.py [--steps-per-state 1] [--seed 0]
-        [--config run.toml]   # its [physics] table: compare a model change side by side
+        [--config run.toml]   # its [physics] table (and its cell_config's [cell])
+        [--against other.toml|defaults]   # at the same time on the other core,
+                                          # then the two side by side
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 sys.path[:] = [
     p for p in sys.path if Path(p or ".").resolve() != Path(__file__).parent.resolve()
@@ -166,8 +171,145 @@ def training_steps(
     return rows
 
 
+LABELS = {
+    "asleep": "bag asleep (arm and hand only)",
+    "flat": "flat bag awake (2 panels)",
+    "folded": "folded bag awake (4 layers)",
+    "held": "gripper on cloth (rim welded, 10 cm up)",
+}
+WIDTH = 44
+DEFAULT_PHYSICS = RunConfig().physics.to_dict()
+
+
+def measure(base: RunConfig, args: argparse.Namespace) -> dict[str, Any]:
+    """Both parts on this process's core: the step rates, then the training steps and segments."""
+    world = make_physics_world(base.replace(world="mujoco"), args.seed)
+    out: dict[str, Any] = {
+        "load_before": os.getloadavg(),
+        "dt": float(world.sim.model.opt.timestep),
+        "physics": base.physics.to_dict(),
+        "cell": world.cell.to_dict(),
+        "rates": {},
+        "rows": [],
+        "segments": [],
+    }
+    for key in LABELS:
+        out["rates"][key] = rate(world, key, args.physics_steps)
+    world.close()
+    if not args.skip_training:
+        segments: dict[tuple[str, bool], list[float]] = {}
+        out["rows"] = training_steps(base, args.steps_per_state, args.seed, segments)
+        out["segments"] = [
+            [name, awake, n, cpu] for (name, awake), (n, cpu) in segments.items()
+        ]
+    out["load_after"] = os.getloadavg()
+    return out
+
+
+def step_label(row: dict[str, Any]) -> str:
+    """The row's state, with "(made 1 set-up)" for a step that made a set-up kept for the run."""
+    made = int(row["made"])
+    return f"s{row['stage']}" + (
+        f" (made {made} set-up{'s' if made > 1 else ''})" if made else ""
+    )
+
+
+def print_report(result: dict[str, Any], title: str) -> None:
+    """One run's tables: the step rates, the training steps, the physics CPU by segment."""
+    dt = result["dt"]
+    print(f"== {title}")
+    changed = {
+        k: v for k, v in result["physics"].items() if DEFAULT_PHYSICS.get(k) != v
+    }
+    print(f"[physics] unlike the defaults: {changed or 'none'}")
+    cell = result["cell"]
+    home = cell["home_q_rad"] or "the arm data's"
+    print(f"[cell]: gripper {cell['gripper']!r}, home_q_rad {home}")
+    print(f"load average before: {' '.join(f'{v:.1f}' for v in result['load_before'])}")
+    print(
+        f"{'physics, dt = %g ms' % (dt * 1e3):<{WIDTH}} {'steps/CPU s':>11} {'RTF':>6}"
+        f" {'contacts':>8} {'iters':>5}"
+    )
+    for key, label in LABELS.items():
+        steps, ncon, iters = result["rates"][key]
+        print(
+            f"{label:<{WIDTH}} {steps:11.0f} {steps * dt:6.2f} {ncon:8.0f} {iters:5.1f}"
+        )
+    rows = result["rows"]
+    if rows:
+        print(
+            f"{'training step (start state)':<{WIDTH}} {'CPU s':>11} {'wall s':>6}"
+            f" {'sim s':>8} {'RTF':>5}  status"
+        )
+        for r in rows:
+            # a step that made a set-up kept for the run pays for it once (reuse_setups)
+            print(
+                f"{step_label(r):<{WIDTH}} {r['cpu']:11.1f} {r['wall']:6.1f} {r['sim']:8.1f}"
+                f" {r['sim'] / max(r['cpu'], 1e-9):5.2f}  {r['status']}"
+            )
+        cpus = [r["cpu"] for r in rows]
+        print(
+            f"{'median (max)':<{WIDTH}} {statistics.median(cpus):6.1f} ({max(cpus):.1f})"
+            f" {statistics.median([r['wall'] for r in rows]):6.1f}"
+            f" {sum(r['sim'] for r in rows) / len(rows):8.1f}"
+            f" {sum(r['sim'] for r in rows) / sum(cpus):5.2f}  aim <= 10 s a step"
+        )
+        segments = result["segments"]
+        total = sum(cpu for *_, cpu in segments) or 1e-9
+        print(
+            f"{'physics CPU by plan segment (all steps)':<{WIDTH}} {'CPU s':>11} {'share':>6}"
+            f" {'steps':>8} {'steps/CPU s':>11}"
+        )
+        for name, awake, n, cpu in sorted(segments, key=lambda row: -row[3]):
+            label = f"{name}, bag {'awake' if awake else 'asleep'}"
+            print(
+                f"{label:<{WIDTH}} {cpu:11.1f} {cpu / total:6.0%} {n:8d}"
+                f" {n / max(cpu, 1e-9):11.0f}"
+            )
+    print(f"load average after: {' '.join(f'{v:.1f}' for v in result['load_after'])}")
+
+
+def print_side_by_side(
+    this: dict[str, Any], other: dict[str, Any], names: tuple[str, str]
+) -> None:
+    """The two runs' figures in one table: the step rates and each training step's CPU s."""
+    a, b = names
+    print(f"== side by side: {a} | {b} (one core each, at the same time)")
+    print(f"{'steps per CPU s':<{WIDTH}} {a[-26:]:>26} {b[-26:]:>26}")
+    for key, label in LABELS.items():
+        print(
+            f"{label:<{WIDTH}} {this['rates'][key][0]:26.0f} {other['rates'][key][0]:26.0f}"
+        )
+    if not (this["rows"] and other["rows"]):
+        return
+    print(f"{'training step, CPU s':<{WIDTH}} {a[-26:]:>26} {b[-26:]:>26}")
+    for k in range(max(len(this["rows"]), len(other["rows"]))):
+        cells = []
+        for rows in (this["rows"], other["rows"]):
+            r = rows[k] if k < len(rows) else None
+            cells.append(f"{r['cpu']:.1f} {step_label(r)}" if r else "-")
+        print(f"{f'step {k + 1}':<{WIDTH}} {cells[0]:>26} {cells[1]:>26}")
+    for name, pick in (("median", statistics.median), ("in all", sum)):
+        values = [pick([r["cpu"] for r in res["rows"]]) for res in (this, other)]
+        print(f"{name:<{WIDTH}} {values[0]:26.1f} {values[1]:26.1f}")
+
+
+def other_core(core: int) -> int:
+    """A core this process may use other than ``core`` (SystemExit when there is none)."""
+    cores = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else []
+    spare = [c for c in cores if c != core]
+    if not spare:
+        print(
+            "benchmarks/physics.py: --against runs the two configs at once, one core "
+            f"each; this process may use only {cores}",
+            file=sys.stderr,
+        )
+        raise SystemExit(2)
+    return spare[0]
+
+
 def main() -> int:
-    """Run the benchmark and print its table."""
+    """Run the benchmark and print its table (two runs side by side with --against)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps-per-state", type=int, default=1)
     parser.add_argument("--seed", type=int, default=0)
@@ -182,82 +324,65 @@ def main() -> int:
         default=None,
         help="a run config whose [physics] table builds the world (default: the defaults)",
     )
+    parser.add_argument(
+        "--against",
+        default=None,
+        metavar="CONFIG.toml|defaults",
+        help="also run this config (or the defaults) at the same time on another core, "
+        "and print the two side by side",
+    )
+    parser.add_argument("--json-out", type=Path, default=None, help=argparse.SUPPRESS)
     args = parser.parse_args()
     try:
         base = RunConfig.load(args.config) if args.config is not None else RunConfig()
+        if args.against not in (None, "defaults"):
+            RunConfig.load(Path(args.against))  # refused now, not after a long run
     except BagbotError as exc:
         print(f"benchmarks/physics.py: {exc}", file=sys.stderr)
         return 2
+    core = None
     if hasattr(os, "sched_setaffinity"):
         core = args.core if args.core is not None else max(os.sched_getaffinity(0))
+    child = None
+    if args.against is not None:
+        cmd = [sys.executable, __file__, "--core", str(other_core(core or 0))]
+        cmd += [
+            "--steps-per-state",
+            str(args.steps_per_state),
+            "--seed",
+            str(args.seed),
+        ]
+        cmd += ["--physics-steps", str(args.physics_steps)]
+        cmd += ["--skip-training"] if args.skip_training else []
+        if args.against != "defaults":
+            cmd += ["--config", args.against]
+        results_file = Path(tempfile.mkstemp(suffix=".json")[1])
+        child = subprocess.Popen([*cmd, "--json-out", str(results_file)])
+    if core is not None:
         os.sched_setaffinity(0, {core})
-    try:  # the run config's world: its bag, table centre and cell config
-        world = make_physics_world(base.replace(world="mujoco"), args.seed)
+    try:
+        result = measure(base, args)
     except BagbotError as exc:
         print(f"benchmarks/physics.py: {exc}", file=sys.stderr)
+        if child is not None:
+            child.kill()
         return 2
-    dt = float(world.sim.model.opt.timestep)
-    labels = {
-        "asleep": "bag asleep (arm and hand only)",
-        "flat": "flat bag awake (2 panels)",
-        "folded": "folded bag awake (4 layers)",
-        "held": "gripper on cloth (rim welded, 10 cm up)",
-    }
-    width = 44
-    print(f"load average before: {' '.join(f'{v:.1f}' for v in os.getloadavg())}")
-    if args.config is not None:
-        print(f"[physics] of {args.config}: {base.physics.to_dict()}")
-        # what a cell changes (its home, gripper) is not in [physics]
-        if base.physics.cell_config:
-            print(f"[cell] of {base.physics.cell_config}: {world.cell.to_dict()}")
-    print(
-        f"{'physics, dt = %g ms' % (dt * 1e3):<{width}} {'steps/CPU s':>11} {'RTF':>6}"
-        f" {'contacts':>8} {'iters':>5}"
-    )
-    for key, label in labels.items():
-        steps, ncon, iters = rate(world, key, args.physics_steps)
-        print(
-            f"{label:<{width}} {steps:11.0f} {steps * dt:6.2f} {ncon:8.0f} {iters:5.1f}"
-        )
-    world.close()
-    if args.skip_training:
+    if args.json_out is not None:  # the side-by-side run's other half
+        args.json_out.write_text(json.dumps(result), encoding="utf-8")
         return 0
-    segments: dict[tuple[str, bool], list[float]] = {}
-    rows = training_steps(base, args.steps_per_state, args.seed, segments)
-    print(
-        f"{'training step (start state)':<{width}} {'CPU s':>11} {'wall s':>6}"
-        f" {'sim s':>8} {'RTF':>5}  status"
-    )
-    for r in rows:
-        # a step that made a set-up kept for the run pays for it once (reuse_setups)
-        label = f"s{r['stage']}" + (
-            f" (made {r['made']} set-up{'s' if r['made'] > 1 else ''})"
-            if r["made"]
-            else ""
-        )
+    this_name = str(args.config) if args.config is not None else "defaults"
+    print_report(result, this_name)
+    if child is None:
+        return 0
+    if child.wait() != 0:
         print(
-            f"{label:<{width}} {r['cpu']:11.1f} {r['wall']:6.1f} {r['sim']:8.1f}"
-            f" {r['sim'] / max(r['cpu'], 1e-9):5.2f}  {r['status']}"
+            f"benchmarks/physics.py: the run of {args.against} failed", file=sys.stderr
         )
-    cpus = [r["cpu"] for r in rows]
-    print(
-        f"{'median (max)':<{width}} {statistics.median(cpus):6.1f} ({max(cpus):.1f})"
-        f" {statistics.median([r['wall'] for r in rows]):6.1f}"
-        f" {sum(r['sim'] for r in rows) / len(rows):8.1f}"
-        f" {sum(r['sim'] for r in rows) / sum(cpus):5.2f}  aim <= 10 s a step"
-    )
-    total = sum(cpu for _, cpu in segments.values()) or 1e-9
-    print(
-        f"{'physics CPU by plan segment (all steps)':<{width}} {'CPU s':>11} {'share':>6}"
-        f" {'steps':>8} {'steps/CPU s':>11}"
-    )
-    for (name, awake), (n, cpu) in sorted(segments.items(), key=lambda kv: -kv[1][1]):
-        label = f"{name}, bag {'awake' if awake else 'asleep'}"
-        print(
-            f"{label:<{width}} {cpu:11.1f} {cpu / total:6.0%} {n:8d}"
-            f" {n / max(cpu, 1e-9):11.0f}"
-        )
-    print(f"load average after: {' '.join(f'{v:.1f}' for v in os.getloadavg())}")
+        return 2
+    other = json.loads(results_file.read_text(encoding="utf-8"))
+    results_file.unlink()
+    print_report(other, args.against)
+    print_side_by_side(result, other, (this_name, args.against))
     return 0
 
 
