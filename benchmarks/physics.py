@@ -32,6 +32,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import signal
 import statistics
 import subprocess
 import sys
@@ -357,22 +358,52 @@ def main() -> int:
         if args.against != "defaults":
             cmd += ["--config", args.against]
         results_file = Path(tempfile.mkstemp(suffix=".json")[1])
-        child = subprocess.Popen([*cmd, "--json-out", str(results_file)])
+        # the other half dies with this process (Ctrl-C, a crash, kill -9)
+        child = subprocess.Popen(
+            [*cmd, "--json-out", str(results_file)], preexec_fn=_die_with_parent
+        )
+    try:
+        return _run(args, base, core, child, results_file if child else None)
+    finally:
+        if child is not None:
+            if child.poll() is None:
+                child.kill()
+                child.wait()
+            results_file.unlink(missing_ok=True)
+
+
+def _die_with_parent() -> None:
+    """In the side-by-side child: SIGKILL when the parent exits (Linux), so no run is orphaned."""
+    try:
+        import ctypes
+
+        pr_set_pdeathsig = 1
+        ctypes.CDLL(None, use_errno=True).prctl(pr_set_pdeathsig, signal.SIGKILL)
+    except (OSError, AttributeError):  # not Linux: the parent's finally kills it
+        pass
+
+
+def _run(
+    args: argparse.Namespace,
+    base: RunConfig,
+    core: int | None,
+    child: subprocess.Popen | None,
+    results_file: Path | None,
+) -> int:
+    """Measure on this core, print; with a child, wait for its half and print both side by side."""
     if core is not None:
         os.sched_setaffinity(0, {core})
     try:
         result = measure(base, args)
     except BagbotError as exc:
         print(f"benchmarks/physics.py: {exc}", file=sys.stderr)
-        if child is not None:
-            child.kill()
         return 2
     if args.json_out is not None:  # the side-by-side run's other half
         args.json_out.write_text(json.dumps(result), encoding="utf-8")
         return 0
     this_name = str(args.config) if args.config is not None else "defaults"
     print_report(result, this_name)
-    if child is None:
+    if child is None or results_file is None:
         return 0
     if child.wait() != 0:
         print(
@@ -380,11 +411,16 @@ def main() -> int:
         )
         return 2
     other = json.loads(results_file.read_text(encoding="utf-8"))
-    results_file.unlink()
     print_report(other, args.against)
     print_side_by_side(result, other, (this_name, args.against))
     return 0
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    try:
+        raise SystemExit(main())
+    except (
+        KeyboardInterrupt
+    ):  # Ctrl-C: the side-by-side half is killed in main's finally
+        print("benchmarks/physics.py: interrupted", file=sys.stderr)
+        raise SystemExit(130) from None

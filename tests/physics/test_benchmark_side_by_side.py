@@ -60,3 +60,54 @@ def test_against_prints_both_runs_and_their_rates_side_by_side(tmp_path) -> None
     for line in rows:
         a, b = (float(v) for v in line.split()[-2:])
         assert a > 0 and b > 0
+
+
+def _children(pid: int) -> list[int]:
+    """The pids whose parent is ``pid`` (Linux /proc)."""
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            out.append(int(stat.parent.name))
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(
+    not Path("/proc/self/stat").exists()
+    or not hasattr(os, "sched_getaffinity")
+    or len(os.sched_getaffinity(0)) < 2,
+    reason="needs Linux /proc and two cores",
+)
+def test_the_other_half_dies_with_a_killed_benchmark() -> None:
+    """Kill -9 of the benchmark mid-run: its side-by-side child exits too (no orphaned run)."""
+    import signal
+    import time
+
+    proc = subprocess.Popen(
+        [sys.executable, str(BENCH), "--skip-training", "--against", "defaults"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        env={**os.environ, "BAGBOT_DISABLE_PLUGIN_AUTOLOAD": "1"},
+    )
+    deadline = time.monotonic() + 120
+    while not (kids := _children(proc.pid)):
+        assert proc.poll() is None and time.monotonic() < deadline
+        time.sleep(0.05)
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    deadline = time.monotonic() + 20
+    while any(Path(f"/proc/{k}").exists() and "Z" not in _state(k) for k in kids):
+        assert time.monotonic() < deadline, f"child {kids} outlived its parent"
+        time.sleep(0.05)
+
+
+def _state(pid: int) -> str:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return "Z"
