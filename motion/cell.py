@@ -11,7 +11,7 @@ of them, either at the top level (a file of cell keys only) or under a
     workspace_min_m = [0.25, -0.45, 0.0]
     joint_velocity_scale = 0.3
     gripper = "2f85"        # a name of motion/data/grippers.toml (default "3f")
-    home_q_rad = [0.0, 0.1, 0.0, -1.6, 0.0, 1.4, 0.0]   # where the arm waits
+    home_q_rad = [-0.7, 0.5, 0.0, -1.05, 0.0, 1.6, 0.0]   # where the arm waits
 
 A file with any table is a cell-config file: only its ``[cell]`` table is
 the cell (:func:`cell_table` decides this for every reader of the file).
