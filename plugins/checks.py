@@ -45,19 +45,48 @@ def number_problem(
     if ok and integer:
         ok = isinstance(value, numbers.Integral)
     if ok:
-        number = float(value)
+        # an integer is compared exactly: as a float, 2**63 - 1 rounds up past itself
+        number = int(value) if isinstance(value, numbers.Integral) else float(value)
         above = low is None or (number > low if low_open else number >= low)
         ok = math.isfinite(number) and above and (high is None or number <= high)
     if ok:
         return None
     kind = "an integer" if integer else "a finite number"
+    lo, hi = _bound(low), _bound(high)
     if low is not None and high is not None:
-        return f"{kind} in {'(' if low_open else '['}{low:g}, {high:g}]"
+        return f"{kind} in {'(' if low_open else '['}{lo}, {hi}]"
     if low is not None:
-        return f"{kind} {'>' if low_open else '>='} {low:g}"
+        return f"{kind} {'>' if low_open else '>='} {lo}"
     if high is not None:
-        return f"{kind} <= {high:g}"
+        return f"{kind} <= {hi}"
     return kind
+
+
+def _bound(bound: float | None) -> str:
+    """A range's bound as written: an integer in full (a seed's 2**63 - 1), else %g."""
+    if isinstance(bound, numbers.Integral):
+        return str(int(bound))
+    return f"{bound:g}" if bound is not None else ""
+
+
+def shown(value: Any) -> str:
+    """``value`` as it is written in a TOML file: true, "text", [1, 2], nan."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return json.dumps(value)
+    if isinstance(value, numbers.Integral):
+        return str(int(value))
+    if isinstance(value, numbers.Real):
+        f = float(value)
+        return (
+            ("nan" if math.isnan(f) else ("inf" if f > 0 else "-inf"))
+            if not math.isfinite(f)
+            else repr(f)
+        )
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(shown(v) for v in value) + "]"
+    return repr(value)
 
 
 def check_number(
@@ -75,7 +104,7 @@ def check_number(
     """
     problem = number_problem(value, low, high, integer, low_open)
     if problem:
-        raise ConfigError(source, f"{value!r} is not {problem}", key=key)
+        raise ConfigError(source, f"{shown(value)} is not {problem}", key=key)
     return value
 
 
@@ -114,10 +143,12 @@ def check_vector(
 ) -> tuple[float, ...]:
     """A tuple of ``size`` finite numbers in [low, high] (a list or tuple), else ConfigError."""
     if isinstance(value, str | bytes) or not isinstance(value, Sequence):
-        raise ConfigError(source, f"{value!r} is not a list of {size} numbers", key=key)
+        raise ConfigError(
+            source, f"{shown(value)} is not a list of {size} numbers", key=key
+        )
     if len(value) != size:
         raise ConfigError(
-            source, f"{list(value)!r} has {len(value)} values, expected {size}", key=key
+            source, f"{shown(value)} has {len(value)} values, expected {size}", key=key
         )
     for v in value:
         try:
@@ -125,7 +156,7 @@ def check_vector(
         except ConfigError:
             raise ConfigError(
                 source,
-                f"{list(value)!r}: {v!r} is not a number in [{low:g}, {high:g}]",
+                f"{shown(value)}: {shown(v)} is not a number in [{low:g}, {high:g}]",
                 key=key,
             ) from None
     return tuple(float(v) for v in value)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from plugins.checks import check_number, expect_float, number_problem
+from plugins.checks import check_number, expect_float, number_problem, shown
 from plugins.errors import ConfigError, InvalidValueError
 from plugins.files import fsync_dir
 
@@ -35,6 +35,40 @@ def test_check_number_raises_config_error_naming_the_key() -> None:
     with pytest.raises(ConfigError) as info:
         check_number("run.toml", "train.seed", -1, 0, 10, True)
     assert info.value.key == "train.seed"
+
+
+def test_an_integer_bound_is_exact_and_printed_in_full() -> None:
+    """2**63 - 1 is inside [0, 2**63 - 1] and 2**63 is not; the bound reads 9223372036854775807."""
+    top = 2**63 - 1
+    assert number_problem(top, 0, top, integer=True) is None
+    assert number_problem(top + 1, 0, top, integer=True) == (
+        "an integer in [0, 9223372036854775807]"
+    )
+    assert number_problem(0.5, 0.0, 1.0) is None
+    assert number_problem(2.0, 0.0, 1.5) == "a finite number in [0, 1.5]"
+
+
+@pytest.mark.parametrize(
+    ("value", "text"),
+    [
+        (True, "true"),
+        ("x", '"x"'),
+        ((9,), "[9]"),
+        ([1, 2.5], "[1, 2.5]"),
+        (float("nan"), "nan"),
+        (float("-inf"), "-inf"),
+        (3, "3"),
+    ],
+)
+def test_a_value_is_shown_as_toml_writes_it(value: object, text: str) -> None:
+    """Messages show what the file holds (true, [9]), not Python's repr (True, (9,))."""
+    assert shown(value) == text
+
+
+def test_check_number_shows_the_value_as_written() -> None:
+    """A bool where an integer goes reads 'true is not an integer'."""
+    with pytest.raises(ConfigError, match="true is not an integer in"):
+        check_number("run.toml", "physics.solver_iterations", True, 1, 1000, True)
 
 
 def test_fsync_dir_syncs_a_folder_and_passes_over_a_missing_one(tmp_path) -> None:
