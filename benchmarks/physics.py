@@ -334,6 +334,19 @@ def main() -> int:
     )
     parser.add_argument("--json-out", type=Path, default=None, help=argparse.SUPPRESS)
     args = parser.parse_args()
+    for flag, value, low in (
+        ("--steps-per-state", args.steps_per_state, 1),
+        ("--physics-steps", args.physics_steps, 1),
+        ("--seed", args.seed, 0),
+    ):
+        if value < low:
+            parser.error(f"{flag}: {value} is not an integer >= {low}")
+    if args.core is not None and hasattr(os, "sched_getaffinity"):
+        allowed = sorted(os.sched_getaffinity(0))
+        if args.core not in allowed:
+            parser.error(
+                f"--core: {args.core} is not a core this process may use {allowed}"
+            )
     try:
         base = RunConfig.load(args.config) if args.config is not None else RunConfig()
         if args.against not in (None, "defaults"):

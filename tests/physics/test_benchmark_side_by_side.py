@@ -35,6 +35,26 @@ def test_a_missing_against_config_is_refused_before_anything_runs(tmp_path) -> N
     assert str(missing) in done.stderr and "steps/CPU s" not in done.stdout
 
 
+@pytest.mark.parametrize(
+    ("flags", "named"),
+    [
+        (("--physics-steps", "0"), "--physics-steps: 0"),
+        (("--physics-steps", "-5"), "--physics-steps: -5"),
+        (("--steps-per-state", "0"), "--steps-per-state: 0"),
+        (("--seed", "-1"), "--seed: -1"),
+        (("--core", "-1"), "--core: -1"),
+        (("--core", "4096"), "--core: 4096"),
+    ],
+)
+def test_a_bad_flag_is_refused_in_one_line_before_anything_runs(
+    flags: tuple[str, str], named: str
+) -> None:
+    """A count below its floor, a negative seed or a core it may not use: one line naming it, exit 2."""
+    done = _run("--skip-training", *flags)
+    assert done.returncode == 2 and named in done.stderr, done.stderr[-2000:]
+    assert "Traceback" not in done.stderr and "steps/CPU s" not in done.stdout
+
+
 @pytest.mark.slow
 @pytest.mark.skipif(
     not hasattr(os, "sched_getaffinity") or len(os.sched_getaffinity(0)) < 2,
