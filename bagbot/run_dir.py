@@ -17,6 +17,7 @@ in it is changed.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import tempfile
@@ -27,8 +28,9 @@ from pathlib import Path
 from bagbot import __version__
 from bagbot.checkpoint import is_temporary, remove_stale_temporaries, write_atomic
 from bagbot.config import RUN_FORMAT_VERSION, RunConfig
-from bagbot.run_errors import RunDirError
-from bagbot.run_lock import LOCK_NAME, RunLock
+from bagbot.run_errors import RunDirError, RunLockedError
+from bagbot.run_lock import LOCK_NAME, RunLock, lock_holder
+from plugins.checks import shown
 from plugins.errors import ConfigError, StateFileError
 
 CONFIG_NAME = "config.toml"
@@ -90,6 +92,9 @@ def _refuse_non_empty(run_dir: Path) -> None:
     if not existing:
         return
     if CONFIG_NAME in existing:
+        holder = lock_holder(run_dir)
+        if holder is not None:  # a run is being made or trained there right now
+            raise RunLockedError(str(run_dir), *holder)
         hint = f"it holds a run: continue it with --resume {run_dir}, or use another --run-dir"
     else:
         hint = "use another --run-dir"
@@ -121,11 +126,19 @@ def create_run_dir(run_dir: Path, config: RunConfig, command: str = "train") -> 
 
 
 def write_meta(run_dir: Path) -> None:
-    """Write ``meta.json``: run format, bagbot version, creation time."""
+    """Write ``meta.json``: run format, bagbot version, creation time, and the config it starts with.
+
+    The config (``config.toml``, written before) is kept as its SHA-256 and
+    its table, so a config edited by hand afterwards is refused by name
+    (:func:`load_run_config`): the run's records were made with the first.
+    """
+    raw = (run_dir / CONFIG_NAME).read_bytes()
     meta = {
         "format_version": RUN_FORMAT_VERSION,
         "bagbot_version": __version__,
         "created": time.time(),
+        "config_sha256": hashlib.sha256(raw).hexdigest(),
+        "config": tomllib.loads(raw.decode("utf-8")),
     }
     write_atomic(run_dir / META_NAME, json.dumps(meta, indent=2))
 
@@ -139,7 +152,8 @@ def is_unfinished_creation(run_dir: Path) -> bool:
     )
 
 
-def _check_meta(run_dir: Path) -> None:
+def _check_meta(run_dir: Path) -> dict:
+    """The run's ``meta.json``; StateFileError when it is missing, broken or of another format."""
     meta_path = run_dir / META_NAME
     try:
         meta = json.loads(meta_path.read_bytes().decode("utf-8"))
@@ -162,6 +176,48 @@ def _check_meta(run_dir: Path) -> None:
             str(meta_path),
             f"run format {version!r}; this bagbot reads run format {RUN_FORMAT_VERSION}",
         )
+    return meta
+
+
+def _flat(table: dict, prefix: str = "") -> dict[str, object]:
+    """``{"physics.timestep_s": 0.002, ...}`` of a nested table."""
+    out: dict[str, object] = {}
+    for key, value in table.items():
+        if isinstance(value, dict):
+            out.update(_flat(value, f"{prefix}{key}."))
+        else:
+            out[f"{prefix}{key}"] = value
+    return out
+
+
+def _check_unchanged(path: Path, raw: bytes, data: dict, meta: dict) -> None:
+    """StateFileError naming the keys when ``config.toml`` is not the one the run started with.
+
+    A run made before meta.json kept its config (no ``config_sha256``) is taken.
+    """
+    digest = meta.get("config_sha256")
+    if digest is None or hashlib.sha256(raw).hexdigest() == digest:
+        return
+    before = meta.get("config")
+    changed: list[str] = []
+    if isinstance(before, dict):
+        old, now = _flat(before), _flat(data)
+        changed = [
+            f"{key} {shown(old[key]) if key in old else '(unset)'} -> "
+            f"{shown(now[key]) if key in now else '(unset)'}"
+            for key in sorted(set(old) | set(now))
+            if old.get(key, _MISSING) != now.get(key, _MISSING)
+        ]
+    if not changed:
+        return  # comments or layout only: the run's config is the same
+    raise StateFileError(
+        str(path),
+        f"changed since the run started ({'; '.join(changed)}); its records were made with the "
+        "config it started with: restore it, or start a new run with --config",
+    )
+
+
+_MISSING = object()
 
 
 def load_run_config(run_dir: str | Path, unfinished_ok: bool = False) -> RunConfig:
@@ -171,11 +227,13 @@ def load_run_config(run_dir: str | Path, unfinished_ok: bool = False) -> RunConf
     """
     run_dir = Path(run_dir)
     check_directory(run_dir)
+    meta = None
     if not (unfinished_ok and is_unfinished_creation(run_dir)):
-        _check_meta(run_dir)
+        meta = _check_meta(run_dir)
     path = run_dir / CONFIG_NAME
     try:
-        text = path.read_bytes().decode("utf-8")
+        raw = path.read_bytes()
+        text = raw.decode("utf-8")
         data = tomllib.loads(text)
     except FileNotFoundError:
         raise StateFileError(str(path), "missing: the run's config is gone") from None
@@ -188,4 +246,6 @@ def load_run_config(run_dir: str | Path, unfinished_ok: bool = False) -> RunConf
         raise StateFileError(str(path), f"not valid TOML ({exc})") from None
     except OSError as exc:
         raise StateFileError(str(path), f"unreadable ({exc.strerror or exc})") from None
+    if meta is not None:
+        _check_unchanged(path, raw, data, meta)
     return RunConfig.from_mapping(data, str(path))

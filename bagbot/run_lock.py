@@ -35,6 +35,26 @@ def read_holder(path: Path) -> tuple[int | None, str | None]:
     return pid, command
 
 
+def lock_holder(run_dir: Path) -> tuple[int | None, str | None] | None:
+    """(pid, command) of the live process holding ``run_dir``'s lock, or None when nobody holds it."""
+    path = Path(run_dir) / LOCK_NAME
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:
+        return None
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError as exc:
+        if exc.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
+            return read_holder(path)
+        return None
+    else:
+        fcntl.flock(fd, fcntl.LOCK_UN)
+        return None
+    finally:
+        os.close(fd)
+
+
 class RunLock:
     """An exclusive lock on one run directory (see module docstring)."""
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.util
+import json
 import sys
 from pathlib import Path
 
@@ -79,6 +80,10 @@ def test_a_deep_baseline_on_a_grid_past_81_is_refused_before_it_runs(
         text = cfg.read_text()
         assert "\nzeta = 3\n" in text
         cfg.write_text(text.replace("\nzeta = 3\n", "\nzeta = 4\n"))
+        # a run from before meta.json kept its config: the edit itself is not caught
+        meta = json.loads((run / "meta.json").read_text())
+        del meta["config_sha256"], meta["config"]
+        (run / "meta.json").write_text(json.dumps(meta))
         capsys.readouterr()
         code = main(["evaluate", str(run), "--attempts", "1"])
     elif command == "experiment":  # the refusal comes before pi-learning's row runs

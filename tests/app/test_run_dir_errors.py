@@ -2,6 +2,7 @@
 
 import json
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -290,6 +291,20 @@ def test_fresh_start_into_a_run_points_to_resume(capsys, stopped):
     assert snapshot(stopped) == before
 
 
+def test_fresh_start_into_a_run_in_use_names_its_holder(capsys, stopped):
+    """A fresh start into a run another process trains now: 'in use by pid', not 'use --resume'."""
+    from bagbot.run_lock import RunLock
+
+    lock = RunLock(stopped, "train").acquire()  # the other start that won
+    try:
+        line = refused(
+            capsys, ["train", *QUICK, "--run-dir", str(stopped)], f"pid {os.getpid()}"
+        )
+    finally:
+        lock.release()
+    assert "--resume" not in line
+
+
 def test_not_a_run_gets_no_lock_file(capsys, tmp_path):
     """--resume on a directory that holds no run: refused, and no lock file is left in it."""
     other = tmp_path / "other"
@@ -297,3 +312,37 @@ def test_not_a_run_gets_no_lock_file(capsys, tmp_path):
     (other / "notes.txt").write_text("mine")
     refused(capsys, ["train", "--resume", str(other)], "meta.json")
     assert sorted(p.name for p in other.iterdir()) == ["notes.txt"]
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "named"),
+    [
+        (
+            "timestep_s = 0.002",
+            "timestep_s = 0.003",
+            "physics.timestep_s 0.002 -> 0.003",
+        ),
+        (
+            "max_failed_in_a_row = 3",
+            "max_failed_in_a_row = 7",
+            "train.max_failed_in_a_row 3 -> 7",
+        ),
+    ],
+)
+def test_a_hand_edited_run_config_is_refused_by_name(capsys, stopped, old, new, named):
+    """config.toml changed after the run started: resume and evaluate name each key; nothing changes."""
+    path = stopped / "config.toml"
+    text = path.read_text()
+    assert old in text
+    path.write_text(text.replace(old, new))
+    before = snapshot(stopped)
+    for argv in (["train", "--resume", str(stopped)], ["evaluate", str(stopped)]):
+        refused(capsys, argv, "changed since the run started", named)
+    assert snapshot(stopped) == before
+
+
+def test_a_comment_added_to_the_run_config_is_taken(capsys, stopped):
+    """Only the values count: a comment in config.toml resumes as before."""
+    path = stopped / "config.toml"
+    path.write_text("# a note of the operator\n" + path.read_text())
+    assert main(["train", "--resume", str(stopped)]) == 0

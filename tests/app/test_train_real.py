@@ -19,6 +19,7 @@ import pytest
 from bagbot.cli.main import main
 from bagbot.cli.run_options import config_from_args
 from bagbot.cli.train_cmd import add_parser
+from bagbot.run_dir import write_meta
 from motion.robot_data import load_joint_data
 from plugins.errors import BagbotError
 
@@ -252,6 +253,7 @@ def test_evaluate_never_inherits_yes(monkeypatch, tmp_path):
     assert main(["train", *fast, "--run-dir", str(run_dir), "--json"]) == 0
     config_path = run_dir / "config.toml"
     config_path.write_text(config_path.read_text().replace("yes = false", "yes = true"))
+    write_meta(run_dir)  # as if the run had started with that config
     seen = []
 
     class Stop(BagbotError):

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from bagbot.cli.main import build_parser, main
-from bagbot.run_dir import CONFIG_NAME, load_run_config
+from bagbot.run_dir import CONFIG_NAME, load_run_config, write_meta
 
 pytest.importorskip("viser", reason="the [view] extra (viser) is not installed")
 
@@ -39,6 +39,7 @@ def _as_real_run(trained: Path, folder: Path, cell_config: str) -> Path:
     text = text.replace('world = "sim"', 'world = "real"')
     text = text.replace('cell_config = ""', f"cell_config = {cell_config!r}")
     (run / CONFIG_NAME).write_text(text, encoding="utf-8")
+    write_meta(run)  # as if the run had started with that config
     assert load_run_config(run).real.cell_config == cell_config
     return run
 

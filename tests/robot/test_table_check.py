@@ -20,6 +20,7 @@ from robotiq_sim import RobotiqModbusServer, SimulatedRobotiq
 from bagbot.cli.main import main
 from bagbot.real_world import make_real_world
 from bagbot.registry import load
+from bagbot.run_dir import write_meta
 from bagbot.table_check import TableMismatchError, TableNotMeasuredError
 from perception import synthetic
 from perception.cameras.files import save_frame
@@ -307,6 +308,7 @@ def _trained_with_the_flag(tmp_path, *train_flags):
     path.write_text(
         text.replace("accept_table_mismatch = false", "accept_table_mismatch = true")
     )
+    write_meta(run_dir)  # as if the run had started with that config
     return run_dir
 
 
@@ -327,6 +329,7 @@ def test_resume_never_inherits_the_flag(monkeypatch, tmp_path):
     run_dir = _trained_with_the_flag(tmp_path, "--max-records", "1")
     path = run_dir / "config.toml"
     path.write_text(path.read_text().replace('world = "sim"', 'world = "real"'))
+    write_meta(run_dir)
     seen = _capture_real(monkeypatch)
     assert main(["train", "--resume", str(run_dir)]) == 2
     assert main(["train", "--resume", str(run_dir), "--accept-table-mismatch"]) == 2
