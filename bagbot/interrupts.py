@@ -1,7 +1,8 @@
-"""Holding Ctrl-C back while a step is committed (its log record and its checkpoint).
+"""Holding Ctrl-C (and SIGTERM) back while a step is committed (its log record and its checkpoint).
 
-A SIGINT that arrives inside :func:`deferred_interrupt` is remembered and
-delivered when the block ends, so an interrupted run always stops between two
+A SIGINT or SIGTERM that arrives inside :func:`deferred_interrupt` is
+remembered and delivered when the block ends (to the handler that was in
+place: the CLI turns SIGTERM into a KeyboardInterrupt too), so an interrupted run always stops between two
 committed steps: nothing to re-run, no temporary file left. Outside the main
 thread (where Python delivers no signals) the block runs unchanged.
 """
@@ -14,10 +15,13 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from types import FrameType
 
+#: The signals held back: Ctrl-C, and the polite kill of a scheduler or systemd.
+HELD = (signal.SIGINT, signal.SIGTERM)
+
 
 @contextmanager
 def deferred_interrupt() -> Iterator[None]:
-    """Run the block with SIGINT held; re-deliver it, if one came, at the end."""
+    """Run the block with SIGINT and SIGTERM held; re-deliver the first that came at the end."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
@@ -26,13 +30,16 @@ def deferred_interrupt() -> Iterator[None]:
     def hold(signum: int, frame: FrameType | None) -> None:
         caught.append((signum, frame))
 
-    previous = signal.signal(signal.SIGINT, hold)
+    previous = {signum: signal.signal(signum, hold) for signum in HELD}
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, previous)
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
         if caught:
-            if callable(previous):
-                previous(*caught[0])  # the default handler raises KeyboardInterrupt
-            elif previous == signal.SIG_DFL:
-                signal.raise_signal(signal.SIGINT)
+            signum, frame = caught[0]
+            handler = previous[signum]
+            if callable(handler):
+                handler(signum, frame)  # SIGINT's default raises KeyboardInterrupt
+            elif handler == signal.SIG_DFL:
+                signal.raise_signal(signum)

@@ -9,7 +9,9 @@ Other libraries' records (roslibpy's reconnect warnings, ``warnings.warn``
 through ``py.warnings``) and OpenCV's native log stay off the terminal unless
 ``-v`` is given, so a refused input prints its one line and nothing else. A
 reader that goes away (``bagbot ... --json | head``) ends the command quietly
-with exit code 141 (128 + SIGPIPE, as a killed writer would).
+with exit code 141 (128 + SIGPIPE, as a killed writer would). Ctrl-C ends a
+command with one line and exit code 130, and SIGTERM the same way with 143
+(:mod:`bagbot.cli.interrupts`): ``train`` says how to continue the run.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from collections.abc import Sequence
 
 from bagbot import __version__
 from bagbot.cli.checks import refuse_empty
+from bagbot.cli.interrupts import sigterm_as_interrupt, stopped_how
 from plugins.errors import BagbotError
 
 EXIT_OK = 0
@@ -137,6 +140,16 @@ def _stdout_to_devnull() -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the process exit code."""
+    try:  # Ctrl-C (or SIGTERM) while the commands are imported is one line too
+        with sigterm_as_interrupt():
+            return _main(argv)
+    except KeyboardInterrupt as exc:
+        how, code = stopped_how(exc)
+        print(f"bagbot: {how}", file=sys.stderr)
+        return code
+
+
+def _main(argv: Sequence[str] | None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     configure_logging(args.verbose)
@@ -156,9 +169,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         text = "; ".join(part.strip() for part in str(exc).splitlines() if part.strip())
         print(f"bagbot: error: {text}", file=sys.stderr)
         return EXIT_USAGE
-    except KeyboardInterrupt:
-        print("bagbot: interrupted", file=sys.stderr)
-        return 130
 
 
 if __name__ == "__main__":  # pragma: no cover

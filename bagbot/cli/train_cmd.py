@@ -24,6 +24,7 @@ from typing import Any
 
 from bagbot import evaluation, training
 from bagbot.cli.checks import flag_int
+from bagbot.cli.interrupts import stopped_how
 from bagbot.cli.run_options import (
     add_real_options,
     add_run_options,
@@ -71,7 +72,6 @@ RUN_FLAGS = (
     "insecure",
     "cell",
 )
-EXIT_INTERRUPTED = 130
 #: A run stopped by failed executions exits as any project error does.
 EXIT_STOPPED = 2
 
@@ -231,17 +231,16 @@ def run(args: argparse.Namespace) -> int:
         )
     try:
         trainer = _train(args, config, run_dir, show)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM
+        how, code = stopped_how(exc)
         if (run_dir / CONFIG_NAME).is_file():
             print(
-                f"bagbot: interrupted; continue with: {resume_command(args, run_dir)}",
+                f"bagbot: {how}; continue with: {resume_command(args, run_dir)}",
                 file=sys.stderr,
             )
         else:
-            print(
-                "bagbot: interrupted before the run directory was made", file=sys.stderr
-            )
-        return EXIT_INTERRUPTED
+            print(f"bagbot: {how} before the run directory was made", file=sys.stderr)
+        return code
     except RunStoppedError as exc:  # the command last, so it can be pasted
         print(
             f"bagbot: error: {exc}; continue with: {resume_command(args, run_dir)}",

@@ -111,3 +111,61 @@ def test_resume_after_an_unsaved_record_says_so_once(tmp_path, quick_config):
         "dropped 1 record written after the last checkpoint (re-run now)"
     ]
     assert_same_run(run_dir, whole, 16)
+
+
+def test_sigterm_is_held_until_the_commit_ends():
+    """A SIGTERM inside the commit block reaches the CLI's handler only when the block ends."""
+    from bagbot.cli.interrupts import Terminated, sigterm_as_interrupt
+
+    reached_end = False
+    with pytest.raises(Terminated), sigterm_as_interrupt(), deferred_interrupt():
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(0.01)
+        reached_end = True
+    assert reached_end
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+
+
+def test_sigterm_prints_the_resume_command_and_exits_143(tmp_path):
+    """SIGTERM (a scheduler's kill): exit 143, the resume command, no .tmp, no unsaved record."""
+    steps, seed = 30, 6
+    run_dir = tmp_path / "run"
+    proc = subprocess.Popen(
+        train_cmd(*quick_args(steps, seed), "--run-dir", str(run_dir)),
+        env=env(),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    deadline = time.monotonic() + 120
+    while proc.poll() is None and time.monotonic() < deadline:
+        if len(read_log(run_dir / LOG_NAME).records) >= 3:
+            break
+        time.sleep(0.005)
+    proc.send_signal(signal.SIGTERM)
+    err = proc.communicate(timeout=120)[1]
+    assert proc.returncode == 143, err
+    assert err.strip().splitlines()[-1] == (
+        f"bagbot: terminated; continue with: bagbot train --resume {run_dir}"
+    )
+    assert not [p.name for p in run_dir.iterdir() if p.name.endswith(".tmp")]
+    checkpoint = json.loads((run_dir / CHECKPOINT_NAME).read_text())
+    assert len(read_log(run_dir / LOG_NAME).records) == checkpoint["log_records"]
+    done = run_train("--resume", str(run_dir))
+    assert done.returncode == 0, done.stderr
+    assert_same_run(run_dir, reference(tmp_path, quick_config(steps, seed)), 4 * steps)
+
+
+@pytest.mark.parametrize("terminated", [False, True])
+def test_a_stop_while_the_commands_load_is_one_line(monkeypatch, capsys, terminated):
+    """Ctrl-C or SIGTERM while the command modules are imported: one line, 130 or 143, no traceback."""
+    from bagbot.cli import main as cli
+    from bagbot.cli.interrupts import Terminated
+
+    def stopped():
+        raise Terminated() if terminated else KeyboardInterrupt()
+
+    monkeypatch.setattr(cli, "build_parser", stopped)
+    assert cli.main(["learners"]) == (143 if terminated else 130)
+    word = "terminated" if terminated else "interrupted"
+    assert capsys.readouterr().err == f"bagbot: {word}\n"

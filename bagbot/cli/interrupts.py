@@ -1,0 +1,47 @@
+"""SIGTERM handled as Ctrl-C is: every command stops the same way, and says so.
+
+A run stopped by ``kill``, systemd or a batch scheduler (SIGTERM) must leave
+the run directory as a Ctrl-C does (the checkpoint, the log and the lock are
+already safe under a KeyboardInterrupt at any instant) and must say how to
+go on. So while a command runs, SIGTERM raises :class:`Terminated`, a
+KeyboardInterrupt; the exit code is 143 (128 + SIGTERM) where Ctrl-C's is 130.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import signal
+import threading
+from collections.abc import Iterator
+from types import FrameType
+
+EXIT_INTERRUPTED = 130
+EXIT_TERMINATED = 128 + int(signal.SIGTERM)
+
+
+class Terminated(KeyboardInterrupt):
+    """The process got SIGTERM (raised where it was, as Ctrl-C's KeyboardInterrupt is)."""
+
+
+def _raise_terminated(signum: int, frame: FrameType | None) -> None:
+    raise Terminated()
+
+
+@contextlib.contextmanager
+def sigterm_as_interrupt() -> Iterator[None]:
+    """While in the block, SIGTERM raises :class:`Terminated`; the old handler is put back after."""
+    if threading.current_thread() is not threading.main_thread():
+        yield  # only the main thread may set handlers (a command run from a thread)
+        return
+    previous = signal.signal(signal.SIGTERM, _raise_terminated)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def stopped_how(exc: KeyboardInterrupt) -> tuple[str, int]:
+    """("interrupted", 130) for Ctrl-C, ("terminated", 143) for SIGTERM."""
+    if isinstance(exc, Terminated):
+        return "terminated", EXIT_TERMINATED
+    return "interrupted", EXIT_INTERRUPTED
