@@ -25,7 +25,7 @@ from typing import Any
 from motion.cell import Cell, cell_from_dict, cell_table
 from motion.gate import GateSettings, gate_settings_from_dict
 from perception.geometry import CameraSettings
-from plugins.checks import read_document
+from plugins.checks import read_document, shown
 from plugins.errors import ConfigError, InvalidValueError
 
 
@@ -57,8 +57,16 @@ def load_real_config(path: str | Path | None, flat_ok: bool = False) -> RealCell
     if cell_keys is data:  # a flat file: all of it is the cell
         data = {}
     camera_table = data.get("camera", {})
+    try:
+        cell = cell_from_dict(cell_keys, source=f"{p} [cell]")
+    except InvalidValueError as exc:  # a range the Cell checks: name the file too
+        raise ConfigError(
+            f"{p} [cell]",
+            f"{shown(exc.value)} is invalid: expected {exc.expected}",
+            exc.name,
+        ) from None
     return RealCellConfig(
-        cell=_checked_home(cell_from_dict(cell_keys, source=f"{p} [cell]"), p),
+        cell=_checked_home(cell, p),
         camera=CameraSettings.from_dict(camera_table, source=f"{p} [camera]"),
         driver=dict(data.get("driver", {})),
         gripper=dict(data.get("gripper", {})),

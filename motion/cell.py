@@ -264,6 +264,13 @@ def cell_table(
             an unknown table or a key outside the tables (the key is named).
     """
     if flat_ok and not any(isinstance(v, dict) for v in data.values()):
+        for key in CONFIG_TABLES:
+            if key in data:  # "cell = 5": a table's name, not a cell key
+                raise ConfigError(
+                    source,
+                    f"expected a table [{key}], got {data[key]!r}",
+                    key,
+                )
         return data
     for key, value in data.items():
         if not isinstance(value, dict):
