@@ -59,20 +59,23 @@ def physics_cell(settings: Any) -> Cell | None:
 def check_physics_config(config: Any) -> None:
     """Everything the ``mujoco`` world would refuse, without building it (no physics, no GL context).
 
-    The extra, the ``MUJOCO_GL`` value, ``[physics] cell_config`` and the bag's
-    size against ``sim.bag``'s profile. ``bagbot experiment`` calls it for
+    The extra, the ``MUJOCO_GL`` value, ``[physics] cell_config``, the time
+    step against the cell's driver rate and the bag's size against
+    ``sim.bag``'s profile. ``bagbot experiment`` calls it for
     every bag before its first row; the world itself checks the same.
     """
     if importlib.util.find_spec("mujoco") is None:
         raise PhysicsUnavailableError()
     from bagbot.physics import ensure_gl_backend
     from bagbot.physics.bag_size import sized_for_bag
-    from bagbot.physics.settings import PhysicsSettings
+    from bagbot.physics.settings import PhysicsSettings, check_driver_period
+    from motion.cell import Cell
     from perception.profiles import load_profile
 
     ensure_gl_backend()
     settings = getattr(config, "physics", None) or PhysicsSettings()
-    physics_cell(settings)
+    cell = physics_cell(settings) or Cell()
+    check_driver_period(settings, cell.driver_rate_hz)
     sim = getattr(config, "sim", None)
     if sim is not None:
         sized_for_bag(settings, load_profile(sim.bag))

@@ -15,7 +15,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from plugins.checks import Section, check_choice, check_number, number_problem
+from plugins.checks import Section, check_choice, check_number, number_problem, shown
 from plugins.errors import ConfigError
 
 #: Range of every number: (low, high, integer). The one place they are decided.
@@ -262,7 +262,7 @@ class PhysicsSettings(Section):
         ):
             raise ConfigError(
                 SOURCE,
-                f"{grid!r} is not two integers in [4, 40] (vertices across, along)",
+                f"{shown(grid)} is not two integers in [4, 40] (vertices across, along)",
                 key="physics.bag_grid",
             )
         object.__setattr__(self, "bag_grid", (int(grid[0]), int(grid[1])))
@@ -281,3 +281,29 @@ class PhysicsSettings(Section):
         if not isinstance(data, Mapping):
             raise ConfigError(source, f"expected a table, got {type(data).__name__}")
         return cls.from_mapping(data, source)
+
+
+def check_driver_period(settings: PhysicsSettings, driver_rate_hz: float) -> None:
+    """ConfigError naming physics.timestep_s unless it divides the driver's period.
+
+    The driver holds each set point for whole physics steps; a step that does
+    not divide 1 / ``driver_rate_hz`` would hold it longer or shorter than the
+    plan's timing (3 ms steps at 100 Hz: 9 ms a set point, the arm 10 % behind).
+    """
+    period = 1.0 / float(driver_rate_hz)
+    steps = period / settings.timestep_s
+    if abs(steps - round(steps)) > 1e-6 * max(1.0, steps):
+        low, high = BOUNDS["timestep_s"][:2]
+        whole = [period / n for n in range(1, 200) if low <= period / n <= high]
+        # the divisors a person would write (0.0025, not 0.00333333...)
+        tidy = [f"{t:g}" for t in whole if f"{t:.4g}" == f"{t:.12g}"][:5]
+        hint = f"e.g. {', '.join(tidy)}" if tidy else "the period over a whole number"
+        raise ConfigError(
+            SOURCE,
+            f"{shown(settings.timestep_s)} s does not divide the driver's period "
+            f"{period:g} s (the cell's driver_rate_hz = {driver_rate_hz:g}): each set "
+            f"point would be held {max(1, round(steps))} steps "
+            f"({max(1, round(steps)) * settings.timestep_s:g} s), not the plan's "
+            f"{period:g} s; expected a step that divides it ({hint})",
+            key="physics.timestep_s",
+        )

@@ -34,7 +34,7 @@ from bagbot.physics.bag import folded_offsets
 from bagbot.physics.bag_size import sized_for_bag
 from bagbot.physics.camera import PhysicsCamera
 from bagbot.physics.driver import PhysicsDriver
-from bagbot.physics.settings import PhysicsSettings
+from bagbot.physics.settings import PhysicsSettings, check_driver_period
 from bagbot.physics.setups import (
     MadeSetUp,
     cube_aside_m,
@@ -114,6 +114,7 @@ class PhysicsWorld:
         # the bag's size is the profile's unless [physics] gives it (checked)
         self.settings = sized_for_bag(settings or PhysicsSettings(), self.profile)
         self.cell = cell or Cell()
+        check_driver_period(self.settings, self.cell.driver_rate_hz)
         self.table_z_m = float(self.cell.table_z_m)
         self.table_center_m = (float(table_center_m[0]), float(table_center_m[1]))
         if not 0.0 <= position_range_m <= 0.2:

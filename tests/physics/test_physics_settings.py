@@ -272,6 +272,68 @@ def test_train_on_bag3_is_refused_before_a_run_directory(tmp_path, capsys) -> No
     assert not run.exists()
 
 
+@pytest.mark.parametrize(
+    ("physics", "cell", "held"),
+    [
+        ("timestep_s = 0.003", "", "held 3 steps (0.009 s)"),
+        ("timestep_s = 0.007", "", "held 1 steps (0.007 s)"),
+        ("", "driver_rate_hz = 7", "driver_rate_hz = 7"),
+    ],
+)
+def test_a_time_step_that_does_not_divide_the_driver_period_is_refused(
+    tmp_path, capsys, physics: str, cell: str, held: str
+) -> None:
+    """A step the driver's period is no whole number of: one line naming physics.timestep_s, no run."""
+    pytest.importorskip(
+        "mujoco", reason="the [physics] extra (mujoco) is not installed"
+    )
+    text = f"[physics]\n{physics}\n"
+    if cell:
+        (tmp_path / "cell.toml").write_text(f"[cell]\n{cell}\n")
+        text += f'cell_config = "{tmp_path / "cell.toml"}"\n'
+    (tmp_path / "run.toml").write_text(text)
+    run = tmp_path / "r"
+    argv = ["train", "--world", "mujoco", "--config", str(tmp_path / "run.toml")]
+    assert main([*argv, "--run-dir", str(run)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "physics.timestep_s" in err[0] and held in err[0], err
+    assert not run.exists()
+
+
+def test_a_time_step_that_divides_the_driver_period_is_taken() -> None:
+    """0.0025 s and 0.005 s divide 10 ms; 0.001 s divides a 250 Hz driver's 4 ms."""
+    from bagbot.physics.settings import check_driver_period
+
+    for step, rate in ((0.0025, 100.0), (0.005, 100.0), (0.001, 250.0), (0.002, 100.0)):
+        check_driver_period(PhysicsSettings(timestep_s=step), rate)
+
+
+@pytest.mark.parametrize(
+    ("content", "expected"),
+    [
+        ("[cell]\ntable_z_m = nan\n", "[cell]: table_z_m: nan is invalid"),
+        ("[cell]\ndriver_rate_hz = 0\n", "[cell]: driver_rate_hz: 0"),
+        ("cell = 5\n", "cell: expected a table [cell], got 5"),
+    ],
+)
+def test_a_bad_value_in_the_cell_file_names_the_file_and_the_key(
+    tmp_path, capsys, content: str, expected: str
+) -> None:
+    """A cell file's range error or a non-table [cell]: one line naming that file and the key."""
+    pytest.importorskip(
+        "mujoco", reason="the [physics] extra (mujoco) is not installed"
+    )
+    cell = tmp_path / "cell.toml"
+    cell.write_text(content)
+    (tmp_path / "run.toml").write_text(f'[physics]\ncell_config = "{cell}"\n')
+    run = tmp_path / "r"
+    argv = ["train", "--world", "mujoco", "--config", str(tmp_path / "run.toml")]
+    assert main([*argv, "--run-dir", str(run)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and str(cell) in err[0] and expected in err[0], err
+    assert not run.exists()
+
+
 def test_the_physics_world_is_built_and_planned_on_its_cell_config(tmp_path) -> None:
     """[physics] cell_config with gripper = "2f85": the world's fingers, its cell and the run's cell are the 2F-85's."""
     pytest.importorskip(
