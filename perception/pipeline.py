@@ -29,6 +29,7 @@ from perception.grids import (
     quad_grid,
 )
 from perception.metric import PAPER_PX_PER_M2, nominal_px_per_m2, table_px_per_m2
+from perception.object_point import top_face_point
 from perception.opening import (
     label_size_px,
     opening_area,
@@ -156,9 +157,9 @@ class Perceiver:
         deproject = camera if frame.depth_m is not None else None
         primary = self._pose_points(primary_px, labels_pc[0], frame, deproject)
         comp = self._pose_points(comp_px, labels_pc[1], frame, deproject, comp_z)
-        obj = None
-        if cube_c is not None:
-            obj = self._pose_points(np.array([cube_c]), "object", frame, deproject)[0]
+        obj = self._object(seg, frame, deproject)
+        if c.state == TaskState.OPENED and obj is not None:
+            primary = (obj,)  # P_s2 is the object: PICK aims at its top face
         extras = {
             "rule": c.rule,
             "eq1": c.eq1,
@@ -341,6 +342,28 @@ class Perceiver:
                 )
             z[~ok] = z2
         return camera.camera_to_base(deproject_to_camera(uv, z, camera.intrinsics))
+
+    def _object(
+        self, seg: Segmentation, frame: RGBDFrame, camera: CameraModel | None
+    ) -> PosePoint | None:
+        """The object's pose point: its top face's centre with depth, else its blob's centroid."""
+        if seg.cube_centroid_px is None:
+            return None
+        s = self.settings
+        if (
+            s.object_point == "top_face"
+            and camera is not None
+            and frame.depth_m is not None
+            and seg.cube_contour_px is not None
+        ):
+            face = top_face_point(
+                seg.cube_contour_px, frame.depth_m, camera, s.object_top_band_m
+            )
+            if face is not None:
+                uv, xyz = face
+                return PosePoint(uv, tuple(float(v) for v in xyz), "object")  # type: ignore[arg-type]
+        centroid = np.array([seg.cube_centroid_px])
+        return self._pose_points(centroid, "object", frame, camera)[0]
 
     def _pose_points(
         self,

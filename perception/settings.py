@@ -38,6 +38,9 @@ AREA_UNITS = ("metric", "paper_px")
 #: How grids are oriented: from the opening (any yaw) or the image's top-left.
 GRID_ANCHORS = ("opening", "min_rect")
 
+#: Where the object's pose point is: its top face (from the depth) or its blob's centroid.
+OBJECT_POINTS = ("top_face", "centroid")
+
 #: The 9 lift heights of D_s0 above the table (plugins.layouts holds them).
 DEFAULT_LIFT_HEIGHTS_M: tuple[float, ...] = layouts.LIFT_HEIGHTS_M
 
@@ -83,6 +86,13 @@ class PerceptionSettings:
             parabola its labels follow, ``opening.opening_width_px``) must
             exceed this many label blob sizes (median equivalent diameter) to
             count as an opening.
+        object_point: "top_face" (default): the object's pose point is the
+            centre of the red blob's top face, found in the depth
+            (``perception.object_point``); "centroid": the blob's pixel
+            centroid (the point before; off the object's centre toward the
+            image centre by its visible sides).
+        object_top_band_m: Height below the blob's highest point still taken
+            as its top face, metres.
     """
 
     segmentation: SegmentationSettings = field(default_factory=SegmentationSettings)
@@ -106,6 +116,8 @@ class PerceptionSettings:
     opening_min_width_labels: float = 1.25
     area_units: str = "metric"
     grid_anchor: str = "opening"
+    object_point: str = "top_face"
+    object_top_band_m: float = 0.005
 
     def __post_init__(self) -> None:
         if self.opening_method not in OPENING_METHODS:
@@ -119,6 +131,10 @@ class PerceptionSettings:
         if self.grid_anchor not in GRID_ANCHORS:
             raise InvalidValueError(
                 "grid_anchor", self.grid_anchor, "'opening' or 'min_rect'"
+            )
+        if self.object_point not in OBJECT_POINTS:
+            raise InvalidValueError(
+                "object_point", self.object_point, "'top_face' or 'centroid'"
             )
         if self.area_units not in AREA_UNITS:
             raise InvalidValueError(
@@ -150,6 +166,7 @@ class PerceptionSettings:
             ("table_z_m", -math.inf, math.inf, True),
             ("opening_margin_px", 0.0, math.inf, True),
             ("opening_min_width_labels", 0.0, math.inf, False),
+            ("object_top_band_m", 0.0, 0.2, False),
         ):
             value = getattr(self, name)
             ok = _finite(value) and (low <= value if closed else low < value)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 pytest.importorskip("mujoco", reason="the [physics] extra (mujoco) is not installed")
@@ -176,3 +177,20 @@ def test_the_reused_step_3_set_up_is_made_at_rest_and_sleeps_once_placed(
                 break
         assert world.sim.bag_asleep(), (seed, np.abs(world.sim.bag_velocities()).max())
         assert perceive(world).state == TaskState.OPENED
+
+
+def test_the_object_point_is_the_rendered_cubes_top_face_centre(
+    world: PhysicsWorld,
+) -> None:
+    """On MuJoCo's frame, P_s2's point is within 3 mm of the cube's top centre; its blob centroid is not."""
+    world.reset(seed=100, start_step=2)
+    top = world.sim.cube_position() + np.array(
+        [0.0, 0.0, world.settings.cube_size_m / 2]
+    )
+    frame = world.observe()
+    off = {}
+    for mode in ("top_face", "centroid"):
+        settings = PerceptionSettings(table_z_m=world.table_z_m, object_point=mode)
+        point = Perceiver(settings, world.profile, world.camera).perceive(frame)
+        off[mode] = float(np.linalg.norm(np.array(point.object_point.position_m) - top))
+    assert off["top_face"] < 3e-3 < 5e-3 < off["centroid"], off
