@@ -54,6 +54,7 @@ BOUNDS: dict[str, tuple[float, float, bool]] = {
     "mouth_lift_m": (0.0, 0.3, False),
     "mouth_pull_m": (0.0, 0.3, False),
     "solver_iterations": (1, 1000, True),
+    "hold_noslip_iterations": (0, 1000, True),
     "sleep_tolerance": (0.0, 1.0, False),
 }
 #: Sizes that 0 leaves to the run's bag profile (:mod:`bagbot.physics.bag_size`).
@@ -150,6 +151,14 @@ class PhysicsSettings(Section):
             "Speed"): Newton is the default.
         solver_iterations: Most solver iterations per step (MuJoCo's default is
             100; a folded cloth's hundreds of contacts make each costly).
+        hold_noslip_iterations: MuJoCo's noslip solver iterations while the
+            fingers squeeze something other than cloth (closed, no weld, no
+            finger on cloth: a held cube; ``CellSim.holding``): it takes out
+            the creep that soft contacts let a squeezed object slip by, so a
+            PICK holds through the raise and the transfer (docs/physics-world.md,
+            "PICK+PLACE on a 2 cm table margin"); 0: off. Off otherwise: the
+            weld holds cloth, and noslip over the cloth's many contacts would
+            be costly and change how it slides.
         sleep: Let resting bodies sleep (MuJoCo's island sleeping) until touched.
         sleep_tolerance: Speed below which a body counts as resting, m/s.
         cell_config: A cell config TOML (the format ``bagbot calibrate`` and
@@ -204,6 +213,7 @@ class PhysicsSettings(Section):
     mouth_pull_m: float = 0.05
     solver: str = "newton"
     solver_iterations: int = 30
+    hold_noslip_iterations: int = 20
     sleep: bool = True
     sleep_tolerance: float = 0.001
     cell_config: str = ""

@@ -167,6 +167,8 @@ class CellSim:
             cube=m.geom("cube").id,
         )
         self.cube_body = m.body("cube").id
+        #: (G,) the fingers' and fingertips' geoms (what squeezes)
+        self._hand_geoms = np.array(sorted(self.geoms.fingertips | self.geoms.finger))
         self.cube_qpos = m.joint("cube_free").qposadr[0]
         if self.bag is not None:
             self.bag_bodies = np.array(
@@ -224,6 +226,26 @@ class CellSim:
         """Finger set point: 1 fully open .. 0 fully closed."""
         self.data.ctrl[self.finger_act] = (1.0 - opening) * self.finger_travel_m
 
+    def holding(self) -> bool:
+        """Whether the fingers squeeze something other than cloth: closed, no weld, no cloth touched.
+
+        The squeeze of the cube (or of air); a grasp of cloth, welded or not
+        yet, is not one (the weld holds cloth, and noslip over the cloth's
+        contacts would cost a lot and change how it slides).
+        """
+        d = self.data
+        if not (d.ctrl[self.finger_act] > 0.0).any():
+            return False
+        if self.bag is None or d.ncon == 0:
+            return True
+        if d.eq_active[self.weld_ids].any():
+            return False
+        n = d.ncon
+        on_cloth = np.isin(d.contact.geom[:n], self._hand_geoms).any(axis=1) & (
+            d.contact.flex[:n] == self.flex_id
+        ).any(axis=1)
+        return not bool(on_cloth.any())
+
     def finger_closure(self) -> NDArray[np.float64]:
         """(F,) finger slide positions as a fraction of their travel (0 open)."""
         m = self.model
@@ -236,18 +258,21 @@ class CellSim:
 
     # ------------------------------------------------------------ time
     def step(self, n: int = 1) -> None:
-        """Advance ``n`` physics steps (the cloth's air drag set before each).
+        """Advance ``n`` physics steps (the cloth's air drag and the hold's noslip set before each).
 
         Raises PhysicsDivergedError when MuJoCo found the state unstable (NaN,
         Inf or a huge value) or dropped constraints for want of memory; the
         state stays broken until :meth:`reset`.
         """
         drag = self.bag is not None and self.settings.air_drag > 0.0
+        hold = self.settings.hold_noslip_iterations
         counts, codes = self.data.warning.number, self._unstable_codes
         try:
             for _ in range(int(n)):
                 if drag:
                     self._air_drag()
+                if hold:  # only a squeezed, unwelded hold needs it (and pays for it)
+                    self.model.opt.noslip_iterations = hold if self.holding() else 0
                 self.mujoco.mj_step(self.model, self.data)
                 self.steps += 1
                 if counts[codes].any():  # each step: the first bad one is named

@@ -200,6 +200,38 @@ def test_a_cube_dropped_on_an_edge_comes_to_rest(
     assert abs(sim.cube_position()[2] - (sim.cell.table_z_m + 0.025)) < 0.002
 
 
+def test_the_noslip_hold_is_on_only_while_the_fingers_squeeze_no_cloth(
+    cube_sim: CellSim,
+) -> None:
+    """Open: off; closed on nothing: hold_noslip_iterations; a cloth weld active: off again."""
+    sim = cube_sim
+    sim.reset()
+    hold = sim.settings.hold_noslip_iterations
+    assert hold > 0
+    sim.set_fingers(1.0)
+    sim.step()
+    assert not sim.holding() and sim.model.opt.noslip_iterations == 0
+    sim.set_fingers(0.0)
+    sim.step()
+    assert sim.holding() and sim.model.opt.noslip_iterations == hold
+    sim.data.eq_active[sim.weld_ids[0]] = 1  # as ClothWeld.attach leaves it
+    try:
+        assert not sim.holding()
+    finally:
+        sim.data.eq_active[sim.weld_ids[0]] = 0
+    sim.set_fingers(1.0)
+    sim.step()
+    assert sim.model.opt.noslip_iterations == 0
+
+
+def test_the_noslip_hold_can_be_switched_off() -> None:
+    """hold_noslip_iterations = 0: the option stays 0 with the fingers closed."""
+    sim = CellSim(Cell(), default_camera(), PhysicsSettings(hold_noslip_iterations=0))
+    sim.set_fingers(0.0)
+    sim.step(5)
+    assert sim.model.opt.noslip_iterations == 0
+
+
 @pytest.mark.parametrize("table_mu", [0.3, 0.5])
 def test_the_table_decides_the_cloths_friction_on_it_and_cloth_keeps_its_own(
     table_mu: float,

@@ -33,6 +33,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 from gl_check import require_offscreen_gl
 
 from bagbot.pipeline import EXECUTED, Loop
+from motion.cell import Cell
 from plugins.actions import Action, ActionSpace
 from plugins.observation import Observation, PosePoint
 from plugins.states import TaskState
@@ -248,22 +249,50 @@ def place_in_mouth(
 @pytest.mark.slow
 @pytest.mark.xfail(
     strict=True,
-    reason="PICK never holds the 5 cm cube here: PICK is a free move, so its floor "
-    "(table margin 3.2 cm + fingertip radius 1.55 cm + slack 0.5 cm) puts the fingertip "
-    "spheres' centres 2.5 mm above the cube's top; the squeeze rides over its top edges "
-    "(flat pads inside the spheres, a parallel closing, a 40 N squeeze and a 2 cm table "
-    "margin each failed to hold it too) and the cube stays on "
-    "the table (docs/physics-world.md, 'What each pair is for')",
+    reason="PICK never holds the 5 cm cube on the default cell: PICK is a free move, so "
+    "its floor (table margin 3 cm + fingertip radius 1.55 cm + slack 0.5 cm) puts the "
+    "fingertip spheres' centres 2.5 mm above the cube's top and the squeeze rides over "
+    "its top edges: 0 of 6 with the noslip hold and the top-face point; on a cell with "
+    "a 2 cm margin it holds (the next test; docs/physics-world.md, 'What each pair is for')",
 )
 def test_pick_place_into_the_open_mouth_leaves_the_cube_inside(
     loop: Loop, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    """PICK+PLACE into the open mouth: the cube ends inside the mouth in most tries."""
+    """PICK+PLACE into the open mouth on the default cell: the cube ends inside the mouth in most tries."""
     tries = [attempt(loop, 3, s, place_in_mouth) for s in range(SEED0, SEED0 + TRIES)]
     report(capsys, "pick+place into the mouth", tries)
     n = counted(tries, lambda t: t.truth.cube_in_opening)
     with capsys.disabled():
         print(f"\n  cube inside: {n}/{TRIES}")
+    assert 2 * n > TRIES
+
+
+#: A cell whose table margin lets PICK's fingertips close below the 5 cm cube's
+#: top: the free floor drops by 1 cm, the fingertip centres to 1 cm under it.
+LOW_MARGIN_M = 0.02
+
+
+@pytest.fixture(scope="module")
+def low_margin_loop() -> Loop:
+    require_offscreen_gl()
+    world = PhysicsWorld(seed=0, cell=Cell(table_margin_m=LOW_MARGIN_M))
+    lp = Loop(RunConfig(), world)
+    lp.prepare()
+    yield lp
+    lp.close()
+
+
+@pytest.mark.slow
+def test_pick_place_on_a_cell_that_reaches_below_the_cubes_top_leaves_it_inside(
+    low_margin_loop: Loop, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """PICK+PLACE on a 2 cm table margin: the cube ends inside the open mouth in most tries."""
+    loop = low_margin_loop
+    tries = [attempt(loop, 3, s, place_in_mouth) for s in range(SEED0, SEED0 + TRIES)]
+    report(capsys, "pick+place, 2 cm margin", tries)
+    n = counted(tries, lambda t: t.truth.cube_in_opening)
+    with capsys.disabled():
+        print(f"\n  cube inside (2 cm margin): {n}/{TRIES}")
     assert 2 * n > TRIES
 
 
