@@ -248,6 +248,11 @@ def _positive_fraction(key: str, value: float) -> None:
         raise InvalidValueError(key, value, "a fraction in (0, 1]")
 
 
+#: The cell's own keys ("gripper" is a key and a table's name: a flat file's
+#: gripper = "2f85" is the cell's).
+_CELL_FIELDS = frozenset(f.name for f in fields(Cell))
+
+
 def cell_table(
     data: dict[str, Any], source: str = "<dict>", flat_ok: bool = True
 ) -> dict[str, Any]:
@@ -265,7 +270,7 @@ def cell_table(
     """
     if flat_ok and not any(isinstance(v, dict) for v in data.values()):
         for key in CONFIG_TABLES:
-            if key in data:  # "cell = 5": a table's name, not a cell key
+            if key in data and key not in _CELL_FIELDS:  # "cell = 5": a table's name
                 raise ConfigError(
                     source,
                     f"expected a table [{key}], got {data[key]!r}",

@@ -151,11 +151,11 @@ def test_the_mujoco_world_is_built_from_the_physics_section() -> None:
     from bagbot.physics.factory import make_physics_world
 
     config = RunConfig.from_mapping(
-        {"world": "mujoco", "physics": {"timestep_s": 0.004, "bag_grid": [5, 6]}}
+        {"world": "mujoco", "physics": {"timestep_s": 0.005, "bag_grid": [5, 6]}}
     )
     world = make_physics_world(config, seed=0)
     try:
-        assert world.sim.model.opt.timestep == 0.004
+        assert world.sim.model.opt.timestep == 0.005
         # two 5 x 6 panels sharing both side columns and the bottom row
         assert len(world.sim.bag.points_m) == 5 * 6 + 3 * 5
     finally:
