@@ -277,6 +277,10 @@ def _train(
         print(f"bagbot: {resumed.describe()}", file=sys.stderr)
         trainer = resumed.trainer
     else:
+        from bagbot.experiments import check_world_configs
+
+        # what the world refuses of a new run (a resumed one keeps its config)
+        check_world_configs(config, ())
         trainer = training.Trainer(config, run_dir, gate=gate)
         trainer.open_run_dir(fresh=True)
     with progress_bar(

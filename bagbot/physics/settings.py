@@ -82,7 +82,8 @@ class PhysicsSettings(Section):
     """Physics parameters (SI units: s, m, kg, N, N m/rad), the run config's ``[physics]``.
 
     Attributes:
-        timestep_s: MuJoCo's step (2 ms: the edge-constrained cloth is stable there).
+        timestep_s: MuJoCo's step (2 ms: the edge-constrained cloth is stable there);
+            it must divide the driver's period (10 ms at the cell's 100 Hz).
         arm_kp: Position gain of each joint servo, N m/rad.
         arm_kv: Velocity gain of each joint servo (on the streamed velocity), N m s/rad.
         arm_armature: Reflected rotor inertia added to each joint, kg m^2.
@@ -306,14 +307,19 @@ def check_driver_period(settings: PhysicsSettings, driver_rate_hz: float) -> Non
         low, high = BOUNDS["timestep_s"][:2]
         whole = [period / n for n in range(1, 200) if low <= period / n <= high]
         # the divisors a person would write (0.0025, not 0.00333333...)
-        tidy = [f"{t:g}" for t in whole if f"{t:.4g}" == f"{t:.12g}"][:5]
+        tidy = [t for t in whole if f"{t:.4g}" == f"{t:.12g}"]
+        tidy = [
+            f"{t:g}"
+            for t in sorted(tidy, key=lambda t: abs(t - settings.timestep_s))[:4]
+        ]
         hint = f"e.g. {', '.join(tidy)}" if tidy else "the period over a whole number"
+        held = max(1, round(steps))
         raise ConfigError(
             SOURCE,
             f"{shown(settings.timestep_s)} s does not divide the driver's period "
             f"{period:g} s (the cell's driver_rate_hz = {driver_rate_hz:g}): each set "
-            f"point would be held {max(1, round(steps))} steps "
-            f"({max(1, round(steps)) * settings.timestep_s:g} s), not the plan's "
+            f"point would be held {held} step{'s' if held > 1 else ''} "
+            f"({held * settings.timestep_s:g} s), not the plan's "
             f"{period:g} s; expected a step that divides it ({hint})",
             key="physics.timestep_s",
         )

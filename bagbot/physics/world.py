@@ -114,7 +114,12 @@ class PhysicsWorld:
         # the bag's size is the profile's unless [physics] gives it (checked)
         self.settings = sized_for_bag(settings or PhysicsSettings(), self.profile)
         self.cell = cell or Cell()
-        check_driver_period(self.settings, self.cell.driver_rate_hz)
+        try:
+            check_driver_period(self.settings, self.cell.driver_rate_hz)
+        except ConfigError as exc:
+            # a fresh run is refused before this (check_physics_config); a run
+            # made before the check was stepped so, and resumes as it began
+            log.warning("%s", exc)
         self.table_z_m = float(self.cell.table_z_m)
         self.table_center_m = (float(table_center_m[0]), float(table_center_m[1]))
         if not 0.0 <= position_range_m <= 0.2:

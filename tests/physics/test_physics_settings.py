@@ -276,7 +276,7 @@ def test_train_on_bag3_is_refused_before_a_run_directory(tmp_path, capsys) -> No
     ("physics", "cell", "held"),
     [
         ("timestep_s = 0.003", "", "held 3 steps (0.009 s)"),
-        ("timestep_s = 0.007", "", "held 1 steps (0.007 s)"),
+        ("timestep_s = 0.007", "", "held 1 step (0.007 s)"),
         ("", "driver_rate_hz = 7", "driver_rate_hz = 7"),
     ],
 )
@@ -298,6 +298,26 @@ def test_a_time_step_that_does_not_divide_the_driver_period_is_refused(
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "physics.timestep_s" in err[0] and held in err[0], err
     assert not run.exists()
+
+
+def test_a_world_of_an_older_run_with_such_a_step_is_built_with_a_warning(
+    caplog,
+) -> None:
+    """A run made before the check (4 ms at 100 Hz) resumes: its world is built, and a warning says why."""
+    pytest.importorskip(
+        "mujoco", reason="the [physics] extra (mujoco) is not installed"
+    )
+    from bagbot.physics.world import PhysicsWorld
+
+    with caplog.at_level("WARNING", logger="bagbot.physics.world"):
+        world = PhysicsWorld(
+            settings=PhysicsSettings(timestep_s=0.004, bag_grid=(5, 6))
+        )
+    try:
+        assert world.sim.model.opt.timestep == 0.004
+    finally:
+        world.close()
+    assert any("physics.timestep_s" in r.getMessage() for r in caplog.records)
 
 
 def test_a_time_step_that_divides_the_driver_period_is_taken() -> None:
