@@ -30,6 +30,7 @@ from bagbot.run_dir import (
     META_NAME,
     check_directory,
     check_writable,
+    keep_config_in_meta,
     load_run_config,
     write_meta,
 )
@@ -160,6 +161,8 @@ def open_resume(
         remove_stale_temporaries(run_dir)
         if not (run_dir / META_NAME).exists():
             write_meta(run_dir)
+        else:
+            keep_config_in_meta(run_dir)
         StepLog.truncate_to(log_path, offset)
         trainer.open_run_dir(fresh=False, lock=lock)
         if checkpoint is None:

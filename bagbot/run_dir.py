@@ -28,7 +28,7 @@ from pathlib import Path
 from bagbot import __version__
 from bagbot.checkpoint import is_temporary, remove_stale_temporaries, write_atomic
 from bagbot.config import RUN_FORMAT_VERSION, RunConfig
-from bagbot.run_errors import RunDirError, RunLockedError
+from bagbot.run_errors import RunDirError
 from bagbot.run_lock import LOCK_NAME, RunLock, lock_holder
 from plugins.checks import shown
 from plugins.errors import ConfigError, StateFileError
@@ -87,14 +87,22 @@ def contents(run_dir: Path) -> list[str]:
     return sorted(n for n in names if n != LOCK_NAME and not is_temporary(n))
 
 
-def _refuse_non_empty(run_dir: Path) -> None:
+def _refuse_non_empty(run_dir: Path, under_lock: bool = False) -> None:
+    """ConfigError when ``run_dir`` holds anything (``under_lock``: this process holds its lock)."""
     existing = contents(run_dir)
     if not existing:
         return
-    if CONFIG_NAME in existing:
+    if CONFIG_NAME in existing and not under_lock:
         holder = lock_holder(run_dir)
-        if holder is not None:  # a run is being made or trained there right now
-            raise RunLockedError(str(run_dir), *holder)
+        if holder is not None:  # a run is being made or trained there now
+            pid, command = holder
+            who = f"pid {pid}" if pid is not None else "another process"
+            doing = f" ({command})" if command else ""
+            raise ConfigError(
+                str(run_dir),
+                f"run directory is in use by {who}{doing}, which holds a run there: "
+                "use another --run-dir",
+            )
         hint = f"it holds a run: continue it with --resume {run_dir}, or use another --run-dir"
     else:
         hint = "use another --run-dir"
@@ -115,7 +123,8 @@ def create_run_dir(run_dir: Path, config: RunConfig, command: str = "train") -> 
     check_writable(run_dir)
     lock = RunLock(run_dir, command).acquire()
     try:
-        _refuse_non_empty(run_dir)  # again under the lock: another start may have won
+        # again under the lock: another start may have won (and let it go)
+        _refuse_non_empty(run_dir, under_lock=True)
         remove_stale_temporaries(run_dir)
         write_atomic(run_dir / CONFIG_NAME, config.to_toml())
         write_meta(run_dir)
@@ -123,6 +132,21 @@ def create_run_dir(run_dir: Path, config: RunConfig, command: str = "train") -> 
         lock.release()
         raise
     return lock
+
+
+def keep_config_in_meta(run_dir: Path) -> None:
+    """Add the config's SHA-256 and table to the ``meta.json`` of a run made before it kept them.
+
+    From the resume on, a hand edit of that run's config is refused as well.
+    """
+    path = run_dir / META_NAME
+    meta = json.loads(path.read_bytes().decode("utf-8"))
+    if "config_sha256" in meta:
+        return
+    raw = (run_dir / CONFIG_NAME).read_bytes()
+    meta["config_sha256"] = hashlib.sha256(raw).hexdigest()
+    meta["config"] = tomllib.loads(raw.decode("utf-8"))
+    write_atomic(path, json.dumps(meta, indent=2))
 
 
 def write_meta(run_dir: Path) -> None:
@@ -199,6 +223,12 @@ def _check_unchanged(path: Path, raw: bytes, data: dict, meta: dict) -> None:
     if digest is None or hashlib.sha256(raw).hexdigest() == digest:
         return
     before = meta.get("config")
+    if not isinstance(before, dict):
+        raise StateFileError(
+            str(path),
+            "changed since the run started (its SHA-256 differs from meta.json's, "
+            "which holds no table to name the keys by): restore it, or start a new run",
+        )
     changed: list[str] = []
     if isinstance(before, dict):
         old, now = _flat(before), _flat(data)

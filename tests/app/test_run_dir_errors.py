@@ -302,7 +302,7 @@ def test_fresh_start_into_a_run_in_use_names_its_holder(capsys, stopped):
         )
     finally:
         lock.release()
-    assert "--resume" not in line
+    assert "--resume" not in line and "use another --run-dir" in line
 
 
 def test_not_a_run_gets_no_lock_file(capsys, tmp_path):
@@ -346,3 +346,36 @@ def test_a_comment_added_to_the_run_config_is_taken(capsys, stopped):
     path = stopped / "config.toml"
     path.write_text("# a note of the operator\n" + path.read_text())
     assert main(["train", "--resume", str(stopped)]) == 0
+
+
+def test_a_changed_config_whose_meta_lost_its_table_is_refused(capsys, stopped):
+    """meta.json with the config's SHA-256 but no table: an edited config is still refused."""
+    meta = json.loads((stopped / "meta.json").read_text())
+    del meta["config"]
+    (stopped / "meta.json").write_text(json.dumps(meta))
+    path = stopped / "config.toml"
+    path.write_text(
+        path.read_text().replace("max_failed_in_a_row = 3", "max_failed_in_a_row = 7")
+    )
+    refused(
+        capsys, ["train", "--resume", str(stopped)], "changed since the run started"
+    )
+
+
+def test_a_run_from_before_meta_kept_its_config_keeps_it_from_its_resume(
+    capsys, stopped
+):
+    """An older run's meta.json gains the config at its resume; an edit after it is refused."""
+    meta = json.loads((stopped / "meta.json").read_text())
+    del meta["config_sha256"], meta["config"]
+    (stopped / "meta.json").write_text(json.dumps(meta))
+    assert main(["train", "--resume", str(stopped), "--max-records", "1"]) == 0
+    assert "config_sha256" in json.loads((stopped / "meta.json").read_text())
+    capsys.readouterr()
+    path = stopped / "config.toml"
+    path.write_text(
+        path.read_text().replace("max_failed_in_a_row = 3", "max_failed_in_a_row = 7")
+    )
+    refused(
+        capsys, ["train", "--resume", str(stopped)], "train.max_failed_in_a_row 3 -> 7"
+    )
