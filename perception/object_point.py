@@ -27,6 +27,8 @@ def top_face_point(
     depth_m: np.ndarray,
     camera: CameraModel,
     band_m: float,
+    mask: np.ndarray | None = None,
+    offset_px: tuple[int, int] = (0, 0),
 ) -> tuple[tuple[float, float], np.ndarray] | None:
     """The top face's centre of the blob inside ``contour_px``, or None.
 
@@ -35,17 +37,27 @@ def top_face_point(
         depth_m: (H, W) depth along the optical axis, metres (0 or NaN: none).
         camera: Intrinsics and pose that deproject the frame.
         band_m: Height below the blob's top still counted as its top face, metres.
+        mask: (h, w) the object's colour mask (nonzero: its colour), whose
+            top-left pixel is ``offset_px`` (u, v) in the frame. Only those
+            pixels of the outline count, so a finger or a fold of cloth lying
+            over the object (a hole in its blob) is not taken for its top.
+        offset_px: (u, v) of the mask's top-left pixel in the frame (the ROI's corner).
 
     Returns:
         ((u, v) the top face pixels' mean, (3,) its base-frame centre, metres),
         or None when fewer than :data:`MIN_TOP_PIXELS` blob pixels have depth.
     """
     h, w = depth_m.shape
-    mask = np.zeros((h, w), np.uint8)
-    cv2.drawContours(
-        mask, [np.asarray(contour_px, np.int32).reshape(-1, 1, 2)], 0, 1, -1
-    )
-    rows, cols = np.nonzero(mask)
+    inside = np.zeros((h, w), np.uint8)
+    outline = [np.asarray(contour_px, np.int32).reshape(-1, 1, 2)]
+    cv2.drawContours(inside, outline, 0, 1, -1)
+    if mask is not None:
+        ox, oy = (int(v) for v in offset_px)
+        part = np.asarray(mask)[: max(0, h - oy), : max(0, w - ox)] > 0
+        colour = np.zeros((h, w), np.uint8)
+        colour[oy : oy + part.shape[0], ox : ox + part.shape[1]] = part
+        inside &= colour
+    rows, cols = np.nonzero(inside)
     z = depth_m[rows, cols].astype(float)
     ok = valid_depth(z)
     if ok.sum() < MIN_TOP_PIXELS:

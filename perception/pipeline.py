@@ -158,8 +158,8 @@ class Perceiver:
         primary = self._pose_points(primary_px, labels_pc[0], frame, deproject)
         comp = self._pose_points(comp_px, labels_pc[1], frame, deproject, comp_z)
         obj = self._object(seg, frame, deproject)
-        if c.state == TaskState.OPENED and obj is not None:
-            primary = (obj,)  # P_s2 is the object: PICK aims at its top face
+        if c.state == TaskState.OPENED:  # P_s2 is the object: PICK aims at its top face
+            primary = (obj,) if obj is not None else ()
         extras = {
             "rule": c.rule,
             "eq1": c.eq1,
@@ -296,8 +296,8 @@ class Perceiver:
             places = quad_grid(
                 place_corners, s.place_grid, s.place_grid, s.place_grid_scale
             )
-            obj = np.array([seg.cube_centroid_px]) if seg.cube_centroid_px else empty
-            return obj, places, None, ("object", "place")
+            # P_s2 is the object's own point (analyze): no pixel to deproject here
+            return empty, places, None, ("object", "place")
         # OBJECT_IN_OPENING
         grid = quad_grid(corners, s.s3_grid, s.s3_grid)
         grid = pull_inside(grid, contour, anchor)
@@ -357,11 +357,16 @@ class Perceiver:
             and seg.cube_contour_px is not None
         ):
             face = top_face_point(
-                seg.cube_contour_px, frame.depth_m, camera, s.object_top_band_m
+                seg.cube_contour_px,
+                frame.depth_m,
+                camera,
+                s.object_top_band_m,
+                mask=seg.cube_mask,
+                offset_px=seg.offset_px,
             )
             if face is not None:
-                uv, xyz = face
-                return PosePoint(uv, tuple(float(v) for v in xyz), "object")  # type: ignore[arg-type]
+                uv, (x, y, z) = face
+                return PosePoint(uv, (float(x), float(y), float(z)), "object")
         centroid = np.array([seg.cube_centroid_px])
         return self._pose_points(centroid, "object", frame, camera)[0]
 

@@ -67,3 +67,26 @@ def test_a_blob_without_depth_gives_none(hole: str) -> None:
     )
     outline = max(contours, key=cv2.contourArea).reshape(-1, 2)
     assert top_face_point(outline, depth, CAM, band_m=0.005) is None
+
+
+def test_a_hole_in_the_blob_is_not_its_top() -> None:
+    """A finger lying over the cube (higher, not red): the top face is still the cube's."""
+    centre, size = (0.55, -0.33), 0.05
+    depth, hit = box_depth(CAM, centre, size)
+    contours, _ = cv2.findContours(
+        hit.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE
+    )
+    outline = max(contours, key=cv2.contourArea).reshape(-1, 2)
+    rows, cols = np.nonzero(hit)
+    r0, c0 = int(np.median(rows)), int(np.median(cols))
+    finger = (slice(r0 - 3, r0 + 3), slice(c0 - 12, c0 + 12))
+    depth[finger] -= 0.03  # 3 cm above the cube's top, inside its outline
+    colour = hit.copy()
+    colour[finger] = False  # not the cube's colour
+    x0, y0 = 40, 30  # the colour mask of an ROI whose corner is (40, 30)
+    roi = colour[y0:, x0:].astype(np.uint8) * 255
+    found = top_face_point(outline, depth, CAM, 0.005, mask=roi, offset_px=(x0, y0))
+    assert found is not None
+    assert np.linalg.norm(found[1] - np.array([*centre, size])) < 2e-3, found[1]
+    unmasked = top_face_point(outline, depth, CAM, 0.005)
+    assert unmasked is not None and unmasked[1][2] > size + 0.02  # took the finger
