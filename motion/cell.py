@@ -30,7 +30,7 @@ from pathlib import Path
 from typing import Any
 
 from motion.grippers import DEFAULT_GRIPPER, gripper_geometry, gripper_names
-from plugins.checks import expect_number, read_document, renamed_keys
+from plugins.checks import expect_number, read_document, renamed_keys, shown
 from plugins.errors import ConfigError, InvalidValueError
 
 log = logging.getLogger(__name__)
@@ -273,7 +273,7 @@ def cell_table(
             if key in data and key not in _CELL_FIELDS:  # "cell = 5": a table's name
                 raise ConfigError(
                     source,
-                    f"expected a table [{key}], got {data[key]!r}",
+                    f"expected a table [{key}], got {shown(data[key])}",
                     key,
                 )
         return data

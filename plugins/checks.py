@@ -48,7 +48,8 @@ def number_problem(
         # an integer is compared exactly: as a float, 2**63 - 1 rounds up past itself
         number = int(value) if isinstance(value, numbers.Integral) else float(value)
         above = low is None or (number > low if low_open else number >= low)
-        ok = math.isfinite(number) and above and (high is None or number <= high)
+        finite = isinstance(number, int) or math.isfinite(number)  # no int overflows
+        ok = finite and above and (high is None or number <= high)
     if ok:
         return None
     kind = "an integer" if integer else "a finite number"
@@ -74,7 +75,7 @@ def shown(value: Any) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, str):
-        return json.dumps(value)
+        return json.dumps(value, ensure_ascii=False)
     if isinstance(value, numbers.Integral):
         return str(int(value))
     if isinstance(value, numbers.Real):
@@ -86,6 +87,8 @@ def shown(value: Any) -> str:
         )
     if isinstance(value, list | tuple):
         return "[" + ", ".join(shown(v) for v in value) + "]"
+    if isinstance(value, Mapping):
+        return "{" + ", ".join(f"{k} = {shown(v)}" for k, v in value.items()) + "}"
     return repr(value)
 
 

@@ -44,6 +44,12 @@ def test_an_integer_bound_is_exact_and_printed_in_full() -> None:
     assert number_problem(top + 1, 0, top, integer=True) == (
         "an integer in [0, 9223372036854775807]"
     )
+    assert number_problem(10**400, 0, top, integer=True) == (
+        "an integer in [0, 9223372036854775807]"
+    )  # a 400-digit TOML integer: no OverflowError
+    assert number_problem(10**400, 0, top, integer=True) == (
+        "an integer in [0, 9223372036854775807]"
+    )  # a 400-digit TOML integer: no OverflowError
     assert number_problem(0.5, 0.0, 1.0) is None
     assert number_problem(2.0, 0.0, 1.5) == "a finite number in [0, 1.5]"
 
@@ -58,6 +64,8 @@ def test_an_integer_bound_is_exact_and_printed_in_full() -> None:
         (float("nan"), "nan"),
         (float("-inf"), "-inf"),
         (3, "3"),
+        ("é", '"é"'),
+        ({"a": 1, "b": [True]}, "{a = 1, b = [true]}"),
     ],
 )
 def test_a_value_is_shown_as_toml_writes_it(value: object, text: str) -> None:
