@@ -14,6 +14,7 @@ import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
 from types import FrameType
+from typing import Any
 
 #: The signals held back: Ctrl-C, and the polite kill of a scheduler or systemd.
 HELD = (signal.SIGINT, signal.SIGTERM)
@@ -30,16 +31,29 @@ def deferred_interrupt() -> Iterator[None]:
     def hold(signum: int, frame: FrameType | None) -> None:
         caught.append((signum, frame))
 
-    previous = {signum: signal.signal(signum, hold) for signum in HELD}
+    previous: dict[int, Any] = {}
     try:
+        for signum in HELD:  # one at a time: each installed is restored below
+            previous[signum] = signal.signal(signum, hold)
         yield
     finally:
         for signum, handler in previous.items():
-            signal.signal(signum, handler)
+            # None: a handler not set from Python; the default is the nearest
+            signal.signal(signum, signal.SIG_DFL if handler is None else handler)
         if caught:
-            signum, frame = caught[0]
+            signum, frame = caught[0]  # the first stop asked for decides
             handler = previous[signum]
             if callable(handler):
                 handler(signum, frame)  # SIGINT's default raises KeyboardInterrupt
             elif handler == signal.SIG_DFL:
                 signal.raise_signal(signum)
+
+
+def worker_signals() -> None:
+    """A pool worker's initializer: SIGTERM kills it, as by default.
+
+    A forked worker inherits the CLI's SIGTERM handler (:mod:`bagbot.cli.interrupts`);
+    with it, a SIGTERM to the process group would end only the task at hand and
+    the worker would take the next one. The parent handles the stop.
+    """
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)

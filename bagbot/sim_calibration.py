@@ -22,6 +22,7 @@ from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
 from bagbot.config import RunConfig
+from bagbot.interrupts import worker_signals
 
 #: Ours(100) on Bag 1 in the paper (Table 4), successes out of 10.
 PAPER_OURS_100 = {
@@ -57,7 +58,7 @@ def calibrate(
     tasks = [(s, planning, observer, steps, learner) for s in range(seeds)]
     t0 = time.perf_counter()
     if jobs > 1:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
+        with ProcessPoolExecutor(max_workers=jobs, initializer=worker_signals) as pool:
             runs = list(pool.map(run_seed, tasks))
     else:
         runs = [run_seed(t) for t in tasks]

@@ -32,6 +32,7 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from typing import Any, Protocol, TypeVar
 
+from bagbot.interrupts import worker_signals
 from plugins.errors import BagbotError, InvalidValueError
 
 log = logging.getLogger(__name__)
@@ -105,7 +106,9 @@ class LocalExecutor:
         """Run the tasks in order (``pool.map`` keeps it); report each as it is collected."""
         results: list[R] = []
         if self.jobs > 1:
-            with ProcessPoolExecutor(max_workers=self.jobs) as pool:
+            with ProcessPoolExecutor(
+                max_workers=self.jobs, initializer=worker_signals
+            ) as pool:
                 for result in pool.map(fn, tasks):
                     results.append(result)
                     if on_done:

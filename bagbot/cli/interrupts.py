@@ -5,6 +5,8 @@ the run directory as a Ctrl-C does (the checkpoint, the log and the lock are
 already safe under a KeyboardInterrupt at any instant) and must say how to
 go on. So while a command runs, SIGTERM raises :class:`Terminated`, a
 KeyboardInterrupt; the exit code is 143 (128 + SIGTERM) where Ctrl-C's is 130.
+(``bagbot view``'s server takes either as its stop and exits 0.) A SIGTERM the
+caller set to be ignored stays ignored.
 """
 
 from __future__ import annotations
@@ -30,8 +32,13 @@ def _raise_terminated(signum: int, frame: FrameType | None) -> None:
 @contextlib.contextmanager
 def sigterm_as_interrupt() -> Iterator[None]:
     """While in the block, SIGTERM raises :class:`Terminated`; the old handler is put back after."""
-    if threading.current_thread() is not threading.main_thread():
-        yield  # only the main thread may set handlers (a command run from a thread)
+    if (
+        threading.current_thread() is not threading.main_thread()
+        or signal.getsignal(signal.SIGTERM) == signal.SIG_IGN
+    ):
+        # only the main thread may set handlers (a command run from a thread),
+        # and a SIGTERM the caller ignores (nohup, a supervisor) stays ignored
+        yield
         return
     previous = signal.signal(signal.SIGTERM, _raise_terminated)
     try:

@@ -169,3 +169,13 @@ def test_a_stop_while_the_commands_load_is_one_line(monkeypatch, capsys, termina
     assert cli.main(["learners"]) == (143 if terminated else 130)
     word = "terminated" if terminated else "interrupted"
     assert capsys.readouterr().err == f"bagbot: {word}\n"
+
+
+def test_a_sweeps_workers_die_on_sigterm_as_by_default():
+    """Under the CLI's SIGTERM handler, the --jobs workers still have the default one (a kill ends them)."""
+    from bagbot.cli.interrupts import sigterm_as_interrupt
+    from bagbot.sweep import LocalExecutor
+
+    with sigterm_as_interrupt():
+        handlers = LocalExecutor(jobs=2).map(signal.getsignal, [signal.SIGTERM] * 2)
+    assert handlers == [signal.SIG_DFL] * 2
