@@ -236,7 +236,7 @@ class CellSim:
         d = self.data
         if not (d.ctrl[self.finger_act] > 0.0).any():
             return False
-        if self.bag is None or d.ncon == 0:
+        if self.bag is None:
             return True
         if d.eq_active[self.weld_ids].any():
             return False

@@ -250,7 +250,7 @@ def place_in_mouth(
 @pytest.mark.xfail(
     strict=True,
     reason="PICK never holds the 5 cm cube on the default cell: PICK is a free move, so "
-    "its floor (table margin 3 cm + fingertip radius 1.55 cm + slack 0.5 cm) puts the "
+    "its floor (the TCP 5.25 cm above the table at the 3 cm table margin) puts the "
     "fingertip spheres' centres 2.5 mm above the cube's top and the squeeze rides over "
     "its top edges: 0 of 6 with the noslip hold and the top-face point; on a cell with "
     "a 2 cm margin it holds (the next test; docs/physics-world.md, 'What each pair is for')",
