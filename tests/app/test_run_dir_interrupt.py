@@ -54,8 +54,14 @@ def test_interrupted_atomic_write_leaves_no_temporary_file(tmp_path, monkeypatch
     assert sorted(p.name for p in tmp_path.iterdir()) == ["checkpoint.json"]
 
 
-def test_ctrl_c_prints_the_resume_command_and_the_resume_says_where(tmp_path):
-    """SIGINT: exit 130, the exact resume command, no .tmp, no unsaved record; resume: one line."""
+@pytest.mark.parametrize(
+    ("signum", "code", "word"),
+    [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated")],
+)
+def test_ctrl_c_prints_the_resume_command_and_the_resume_says_where(
+    tmp_path, signum, code, word
+):
+    """SIGINT (130) or a scheduler's SIGTERM (143): the resume command, no .tmp, no unsaved record."""
     steps, seed = 30, 6
     run_dir = tmp_path / "run"
     proc = subprocess.Popen(
@@ -70,11 +76,11 @@ def test_ctrl_c_prints_the_resume_command_and_the_resume_says_where(tmp_path):
         if len(read_log(run_dir / LOG_NAME).records) >= 3:
             break
         time.sleep(0.005)
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(signum)
     err = proc.communicate(timeout=120)[1]
-    assert proc.returncode == 130, err
+    assert proc.returncode == code, err
     assert err.strip().splitlines()[-1] == (
-        f"bagbot: interrupted; continue with: bagbot train --resume {run_dir}"
+        f"bagbot: {word}; continue with: bagbot train --resume {run_dir}"
     )
     assert not [p.name for p in run_dir.iterdir() if p.name.endswith(".tmp")]
     checkpoint = json.loads((run_dir / CHECKPOINT_NAME).read_text())
@@ -124,36 +130,6 @@ def test_sigterm_is_held_until_the_commit_ends():
         reached_end = True
     assert reached_end
     assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
-
-
-def test_sigterm_prints_the_resume_command_and_exits_143(tmp_path):
-    """SIGTERM (a scheduler's kill): exit 143, the resume command, no .tmp, no unsaved record."""
-    steps, seed = 30, 6
-    run_dir = tmp_path / "run"
-    proc = subprocess.Popen(
-        train_cmd(*quick_args(steps, seed), "--run-dir", str(run_dir)),
-        env=env(),
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    deadline = time.monotonic() + 120
-    while proc.poll() is None and time.monotonic() < deadline:
-        if len(read_log(run_dir / LOG_NAME).records) >= 3:
-            break
-        time.sleep(0.005)
-    proc.send_signal(signal.SIGTERM)
-    err = proc.communicate(timeout=120)[1]
-    assert proc.returncode == 143, err
-    assert err.strip().splitlines()[-1] == (
-        f"bagbot: terminated; continue with: bagbot train --resume {run_dir}"
-    )
-    assert not [p.name for p in run_dir.iterdir() if p.name.endswith(".tmp")]
-    checkpoint = json.loads((run_dir / CHECKPOINT_NAME).read_text())
-    assert len(read_log(run_dir / LOG_NAME).records) == checkpoint["log_records"]
-    done = run_train("--resume", str(run_dir))
-    assert done.returncode == 0, done.stderr
-    assert_same_run(run_dir, reference(tmp_path, quick_config(steps, seed)), 4 * steps)
 
 
 @pytest.mark.parametrize("terminated", [False, True])

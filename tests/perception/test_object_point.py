@@ -34,14 +34,19 @@ def box_depth(
     return np.where(hit, near, table).astype(np.float32), hit
 
 
+def outline_of(hit: np.ndarray) -> np.ndarray:
+    """(K, 2) outline of the largest blob of the (H, W) mask, pixels (u, v)."""
+    contours, _ = cv2.findContours(
+        hit.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE
+    )
+    return max(contours, key=cv2.contourArea).reshape(-1, 2)
+
+
 def test_the_top_face_is_found_off_the_optical_axis() -> None:
     """A 5 cm cube 0.33 m off the axis: its top centre within 2 mm; the blob centroid over 4 mm off."""
     centre, size = (0.55, -0.33), 0.05
     depth, hit = box_depth(CAM, centre, size)
-    contours, _ = cv2.findContours(
-        hit.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE
-    )
-    outline = max(contours, key=cv2.contourArea).reshape(-1, 2)
+    outline = outline_of(hit)
     found = top_face_point(outline, depth, CAM, band_m=0.005)
     assert found is not None
     top = np.array([*centre, size])
@@ -62,10 +67,7 @@ def test_a_blob_without_depth_gives_none(hole: str) -> None:
     rows, cols = np.nonzero(hit)
     keep = 0 if hole == "all" else 4
     depth[rows[keep:], cols[keep:]] = 0.0
-    contours, _ = cv2.findContours(
-        hit.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE
-    )
-    outline = max(contours, key=cv2.contourArea).reshape(-1, 2)
+    outline = outline_of(hit)
     assert top_face_point(outline, depth, CAM, band_m=0.005) is None
 
 
@@ -73,10 +75,7 @@ def test_a_hole_in_the_blob_is_not_its_top() -> None:
     """A finger lying over the cube (higher, not red): the top face is still the cube's."""
     centre, size = (0.55, -0.33), 0.05
     depth, hit = box_depth(CAM, centre, size)
-    contours, _ = cv2.findContours(
-        hit.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE
-    )
-    outline = max(contours, key=cv2.contourArea).reshape(-1, 2)
+    outline = outline_of(hit)
     rows, cols = np.nonzero(hit)
     r0, c0 = int(np.median(rows)), int(np.median(cols))
     finger = (slice(r0 - 3, r0 + 3), slice(c0 - 12, c0 + 12))

@@ -259,12 +259,17 @@ def test_pick_place_into_the_open_mouth_leaves_the_cube_inside(
     loop: Loop, capsys: pytest.CaptureFixture[str]
 ) -> None:
     """PICK+PLACE into the open mouth on the default cell: the cube ends inside the mouth in most tries."""
+    assert 2 * placed_inside(loop, capsys, "default cell") > TRIES
+
+
+def placed_inside(loop: Loop, capsys: pytest.CaptureFixture[str], cell: str) -> int:
+    """PICK+PLACE into the mouth at each seed; the tries whose cube ends inside (printed)."""
     tries = [attempt(loop, 3, s, place_in_mouth) for s in range(SEED0, SEED0 + TRIES)]
-    report(capsys, "pick+place into the mouth", tries)
+    report(capsys, f"pick+place into the mouth, {cell}", tries)
     n = counted(tries, lambda t: t.truth.cube_in_opening)
     with capsys.disabled():
-        print(f"\n  cube inside: {n}/{TRIES}")
-    assert 2 * n > TRIES
+        print(f"\n  cube inside ({cell}): {n}/{TRIES}")
+    return n
 
 
 #: A cell whose table margin lets PICK's fingertips close below the 5 cm cube's
@@ -287,13 +292,7 @@ def test_pick_place_on_a_cell_that_reaches_below_the_cubes_top_leaves_it_inside(
     low_margin_loop: Loop, capsys: pytest.CaptureFixture[str]
 ) -> None:
     """PICK+PLACE on a 2 cm table margin: the cube ends inside the open mouth in most tries."""
-    loop = low_margin_loop
-    tries = [attempt(loop, 3, s, place_in_mouth) for s in range(SEED0, SEED0 + TRIES)]
-    report(capsys, "pick+place, 2 cm margin", tries)
-    n = counted(tries, lambda t: t.truth.cube_in_opening)
-    with capsys.disabled():
-        print(f"\n  cube inside (2 cm margin): {n}/{TRIES}")
-    assert 2 * n > TRIES
+    assert 2 * placed_inside(low_margin_loop, capsys, "2 cm margin") > TRIES
 
 
 # ---------------------------------------------------------------- s3: CLOSE + CARRY
