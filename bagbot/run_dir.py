@@ -229,15 +229,13 @@ def _check_unchanged(path: Path, raw: bytes, data: dict, meta: dict) -> None:
             "changed since the run started (its SHA-256 differs from meta.json's, "
             "which holds no table to name the keys by): restore it, or start a new run",
         )
-    changed: list[str] = []
-    if isinstance(before, dict):
-        old, now = _flat(before), _flat(data)
-        changed = [
-            f"{key} {shown(old[key]) if key in old else '(unset)'} -> "
-            f"{shown(now[key]) if key in now else '(unset)'}"
-            for key in sorted(set(old) | set(now))
-            if old.get(key, _MISSING) != now.get(key, _MISSING)
-        ]
+    old, now = _flat(before), _flat(data)
+    changed = [
+        f"{key} {shown(old[key]) if key in old else '(unset)'} -> "
+        f"{shown(now[key]) if key in now else '(unset)'}"
+        for key in sorted(set(old) | set(now))
+        if old.get(key, _MISSING) != now.get(key, _MISSING)
+    ]
     if not changed:
         return  # comments or layout only: the run's config is the same
     raise StateFileError(
