@@ -22,11 +22,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from motion.cell import Cell, cell_from_dict, cell_table
+from motion.cell import Cell, cell_from_dict, cell_source, cell_table
 from motion.gate import GateSettings, gate_settings_from_dict
 from perception.geometry import CameraSettings
 from plugins.checks import read_document, shown
-from plugins.errors import ConfigError, InvalidValueError
+from plugins.errors import ConfigError, FileValueError, InvalidValueError
 
 
 @dataclass(frozen=True)
@@ -54,19 +54,20 @@ def load_real_config(path: str | Path | None, flat_ok: bool = False) -> RealCell
     p = Path(path)
     data = read_document(p, "cell config (TOML)", "toml")
     cell_keys = cell_table(data, str(p), flat_ok=flat_ok)  # load_cell's rule
+    source = cell_source(p, data)
     if cell_keys is data:  # a flat file: all of it is the cell
         data = {}
     camera_table = data.get("camera", {})
     try:
-        cell = cell_from_dict(cell_keys, source=f"{p} [cell]")
-    except InvalidValueError as exc:  # a range the Cell checks: name the file too
+        cell = cell_from_dict(cell_keys, source=source)
+    except FileValueError as exc:  # a range the Cell checks: a config error here
         raise ConfigError(
-            f"{p} [cell]",
+            exc.source,
             f"{shown(exc.value)} is invalid: expected {exc.expected}",
             exc.name,
         ) from None
     return RealCellConfig(
-        cell=_checked_home(cell, p),
+        cell=_checked_home(cell, source),
         camera=CameraSettings.from_dict(camera_table, source=f"{p} [camera]"),
         driver=dict(data.get("driver", {})),
         gripper=dict(data.get("gripper", {})),
@@ -76,7 +77,7 @@ def load_real_config(path: str | Path | None, flat_ok: bool = False) -> RealCell
     )
 
 
-def _checked_home(cell: Cell, path: Path) -> Cell:
+def _checked_home(cell: Cell, source: str) -> Cell:
     """``cell``, its ``home_q_rad`` checked on the arm's model now: a refusal names the file."""
     if cell.home_q_rad is None:
         return cell
@@ -85,7 +86,7 @@ def _checked_home(cell: Cell, path: Path) -> Cell:
     try:
         RobotModel.load(cell)
     except InvalidValueError as exc:
-        raise ConfigError(f"{path} [cell]", exc.expected, "home_q_rad") from None
+        raise ConfigError(source, exc.expected, "home_q_rad") from None
     return cell
 
 

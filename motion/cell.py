@@ -31,7 +31,7 @@ from typing import Any
 
 from motion.grippers import DEFAULT_GRIPPER, gripper_geometry, gripper_names
 from plugins.checks import expect_number, read_document, renamed_keys, shown
-from plugins.errors import ConfigError, InvalidValueError
+from plugins.errors import ConfigError, FileValueError, InvalidValueError
 
 log = logging.getLogger(__name__)
 
@@ -344,7 +344,23 @@ def cell_from_dict(data: dict[str, Any], source: str = "<dict>") -> Cell:
             if isinstance(value, bool) or not isinstance(value, int | float):
                 raise ConfigError(source, f"expected a number, got {value!r}", key)
             kwargs[key] = float(value)
-    return Cell(**kwargs)
+    try:
+        return Cell(**kwargs)
+    except InvalidValueError as exc:  # a range the Cell checks: name the file too
+        if source == "<dict>":
+            raise
+        raise FileValueError(
+            source, exc.name, exc.value, exc.expected, shown(exc.value)
+        ) from None
+
+
+def cell_source(path: str | Path, data: dict[str, Any]) -> str:
+    """How messages name the cell keys of the parsed file ``data`` at ``path``.
+
+    "c.toml [cell]" for a file of tables, "c.toml" for a flat file of cell keys.
+    """
+    tables = any(isinstance(v, dict) for v in data.values())
+    return f"{path} [cell]" if tables else str(path)
 
 
 def load_cell(path: str | Path | None = None) -> Cell:
@@ -353,12 +369,13 @@ def load_cell(path: str | Path | None = None) -> Cell:
     Raises:
         ConfigError: The file is missing, is not TOML, or has an unknown or
             mistyped key (the key is named).
-        InvalidValueError: A value is out of range (the key is named).
+        FileValueError: A value is out of range (an InvalidValueError that
+            names the file and the key).
     """
     if path is None:
         return Cell()
     p = Path(path)
     data = read_document(p, "cell config (TOML)", "toml")
-    cell = cell_from_dict(cell_table(data, str(p)), source=str(p))
+    cell = cell_from_dict(cell_table(data, str(p)), source=cell_source(p, data))
     log.debug("loaded cell from %s: %s", p, cell)
     return cell

@@ -48,6 +48,26 @@ class InvalidValueError(BagbotError, ValueError):
         super().__init__(f"{name}={value!r} is invalid: expected {expected}")
 
 
+class FileValueError(InvalidValueError):
+    """An out-of-range value read from a file: an InvalidValueError that names the file.
+
+    Attributes:
+        source: The file (and table) the value was read from, e.g. "c.toml [cell]".
+        name, value, expected: As :class:`InvalidValueError`'s.
+    """
+
+    def __init__(
+        self, source: str, name: str, value: Any, expected: str, shown: str = ""
+    ) -> None:
+        super().__init__(name, value, expected)
+        self.source = source
+        # the value as the file holds it (TOML's true, [9]), else its repr
+        text = shown or repr(value)
+        Exception.__init__(
+            self, f"{source}: {name}: {text} is invalid: expected {expected}"
+        )
+
+
 class UnknownNameError(BagbotError, KeyError):
     """A name was looked up in a registry that does not hold it.
 

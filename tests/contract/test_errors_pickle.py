@@ -15,6 +15,7 @@ from motion.errors import PlanRefusedError
 from plugins.errors import (
     BagbotError,
     ConfigError,
+    FileValueError,
     InvalidValueError,
     PluginError,
     StateFileError,
@@ -22,6 +23,9 @@ from plugins.errors import (
 
 EXAMPLES = [
     InvalidValueError("zeta", 0, "an integer >= 1"),
+    FileValueError(
+        "c.toml [cell]", "table_z_m", float("inf"), "a finite number", "inf"
+    ),
     ConfigError("run.toml", "not a table", key="perception"),
     StateFileError("run/steps.jsonl", "record 3 is not JSON"),
     PluginError("world x", "broken"),

@@ -8,8 +8,8 @@ import pytest
 
 from bagbot.cell_config import load_real_config
 from bagbot.cli.main import main
-from motion.cell import Cell, cell_table, load_cell
-from plugins.errors import ConfigError
+from motion.cell import Cell, cell_from_dict, cell_table, load_cell
+from plugins.errors import ConfigError, FileValueError, InvalidValueError
 
 
 def test_a_file_of_tables_without_cell_gives_the_default_cell(tmp_path) -> None:
@@ -69,3 +69,36 @@ def test_dry_run_uses_the_gate_table_of_its_cell_file(tmp_path, capsys) -> None:
     assert report["cell"]["table_z_m"] == 0.0
     assert report["executed"]["gate"]["start_tolerance_rad"] == 0.02
     assert report["executed"]["gate"]["admitted"] == 1
+
+
+@pytest.mark.parametrize(
+    ("text", "source"),
+    [
+        ("[cell]\ntable_z_m = nan\n", "c.toml [cell]"),
+        ("table_z_m = nan\n", "c.toml"),
+    ],
+    ids=["tables", "flat"],
+)
+def test_a_range_error_in_a_cell_file_names_the_file_and_its_part(
+    tmp_path, text, source
+) -> None:
+    """load_cell: an InvalidValueError naming the file ([cell] only where it is a table)."""
+    p = tmp_path / "c.toml"
+    p.write_text(text, encoding="utf-8")
+    with pytest.raises(InvalidValueError) as info:
+        load_cell(p)
+    err = info.value
+    assert isinstance(err, FileValueError) and err.name == "table_z_m"
+    assert err.source == str(tmp_path / source)
+    assert str(err).startswith(f"{tmp_path / source}: table_z_m: nan is invalid:")
+    with pytest.raises(ConfigError) as cfg:
+        load_real_config(p, flat_ok=True)
+    assert str(cfg.value).startswith(f"bad configuration in {tmp_path / source}:")
+    assert cfg.value.key == "table_z_m"
+
+
+def test_a_cell_built_from_a_mapping_keeps_the_plain_error() -> None:
+    """cell_from_dict without a source: the Cell's own InvalidValueError, no file named."""
+    with pytest.raises(InvalidValueError) as info:
+        cell_from_dict({"table_margin_m": -1.0})
+    assert type(info.value) is InvalidValueError and info.value.name == "table_margin_m"
