@@ -53,6 +53,12 @@ ARM_RGBA = "0.12 0.12 0.14 1"  # dark grey: neither bag nor label nor cube
 #: Torsional and rolling friction of the cube on the table, m (a 5 cm face
 #: resists spinning with about mu N x 1.9 cm; a face resists rolling until it tips).
 CUBE_SPIN_M, CUBE_ROLL_M = 0.02, 0.001
+#: Half the table box's depth, m. A box pushes a penetrating body out through
+#: its nearest face, so the box is deep: a cloth vertex that a closing pinch
+#: presses 1-2 cm into the top comes back out of the top. A 4 cm box let such
+#: vertices through its bottom, where they hung under the table (one 22 cm
+#: down) and held the bag there (docs/physics-world.md, "The table").
+TABLE_HALF_DEPTH_M = 0.25
 
 #: Collision bits (MuJoCo collides a pair when contype & conaffinity match either way).
 WORLD_BIT, ROBOT_BIT, CLOTH_BIT, TABLE_BIT, VERTEX_BIT = "1", "2", "4", "8", "16"
@@ -295,8 +301,8 @@ def build_xml(
         "geom",
         name="table",
         type="box",
-        size="0.9 0.9 0.02",
-        pos=_fmt((0.45, 0.0, t - 0.02)),
+        size=_fmt((0.9, 0.9, TABLE_HALF_DEPTH_M)),
+        pos=_fmt((0.45, 0.0, t - TABLE_HALF_DEPTH_M)),
         rgba=TABLE_RGBA,
         # with vertex spheres the table stops meeting the flex's triangles
         contype=TABLE_BIT if settings.vertex_table_contact else WORLD_BIT,

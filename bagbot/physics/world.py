@@ -76,6 +76,10 @@ class PhysicsOutcome:
     welded_vertices: list[int] = field(default_factory=list)
     cube_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
     bag_top_z_m: float = 0.0
+    #: The lowest cloth vertex's centre after the plan and its settling, m:
+    #: a cloth radius below the table's top, cloth was left inside the table
+    #: (a physics fault, logged as a warning)
+    bag_bottom_z_m: float = 0.0
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready fields."""
@@ -88,6 +92,7 @@ class PhysicsOutcome:
             # None where a diverged physics left no number (JSON has no NaN)
             "cube_m": [_rounded(v, 4) for v in self.cube_m],
             "bag_top_z_m": _rounded(self.bag_top_z_m, 4),
+            "bag_bottom_z_m": _rounded(self.bag_bottom_z_m, 4),
         }
 
 
@@ -348,6 +353,19 @@ class PhysicsWorld:
         self.last_outcome = self._outcome(
             plan, history, result.message, result.max_tracking_error_rad
         )
+        # resting cloth sinks a few mm into its soft contact; a whole vertex
+        # sphere inside the table is cloth the table let in (a physics fault)
+        if (
+            self.last_outcome.bag_bottom_z_m
+            < self.table_z_m - self.settings.cloth_radius_m
+        ):
+            log.warning(
+                "cloth left inside the table after %s: the lowest vertex's centre "
+                "%.4f m, the table's top %.4f m",
+                plan.primary.value,
+                self.last_outcome.bag_bottom_z_m,
+                self.table_z_m,
+            )
         return result
 
     def _outcome(
@@ -355,6 +373,7 @@ class PhysicsWorld:
     ) -> PhysicsOutcome:
         """What the physics made of ``plan`` (tracking None: it did not finish)."""
         tracked = self.driver.last_tracking_rad
+        bag_z = self.sim.bag_positions()[:, 2]
         return PhysicsOutcome(
             primitive=plan.primary.value,
             message=message,
@@ -366,7 +385,8 @@ class PhysicsWorld:
             table_contacts=[c.to_dict() for c in self.driver.last_contacts],
             welded_vertices=self.driver.gripper.weld.history[history:],
             cube_m=tuple(float(v) for v in self.sim.cube_position()),  # type: ignore[arg-type]
-            bag_top_z_m=float(self.sim.bag_positions()[:, 2].max()),
+            bag_top_z_m=float(bag_z.max()),
+            bag_bottom_z_m=float(bag_z.min()),
         )
 
     def truth(self) -> Truth:

@@ -1,0 +1,91 @@
+"""Cloth pressed into the table comes back out of its top, never through its bottom.
+
+MuJoCo pushes a body that penetrates a box out through the box's nearest
+face. A closing pinch presses cloth vertices 1-2 cm into the table's top; with
+a 4 cm table box they left through its bottom and hung under the table,
+holding the bag there (docs/physics-world.md, "The table").
+"""
+
+from __future__ import annotations
+
+import logging
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+pytest.importorskip("mujoco", reason="the [physics] extra (mujoco) is not installed")
+
+from bagbot.physics.scene import TABLE_HALF_DEPTH_M
+from bagbot.physics.sim import CellSim
+from bagbot.physics.world import PhysicsWorld
+from motion.cell import Cell
+from motion.drivers.base import ExecutionResult
+from perception.geometry import default_camera
+from plugins.states import Primitive
+
+#: How deep the test presses the whole bag into the table, m: past the middle
+#: of the 4 cm box the table was (its bottom then the nearer face).
+PRESSED_M = 0.03
+
+
+@pytest.fixture(scope="module")
+def sim() -> CellSim:
+    return CellSim(Cell(), default_camera())
+
+
+def test_the_table_box_is_deeper_than_a_pinch_presses_cloth() -> None:
+    """The box reaches well below the deepest press measured (a vertex 15 mm down)."""
+    assert TABLE_HALF_DEPTH_M >= 0.1
+
+
+def test_a_bag_pressed_3_cm_into_the_table_rises_back_out_of_its_top(
+    sim: CellSim,
+) -> None:
+    """The flat bag put 3 cm into the table top: after 0.5 s every vertex is above the top again."""
+    sim.reset()
+    top = sim.cell.table_z_m
+    rest = sim.bag_positions()
+    down = np.zeros_like(rest)
+    down[:, 2] = top - PRESSED_M - rest[:, 2].min()  # the lying bag, 3 cm lower
+    sim.set_bag_offsets(down)
+    assert sim.bag_positions()[:, 2].min() == pytest.approx(top - PRESSED_M)
+    sim.step(sim.steps_for(0.5))
+    z = sim.bag_positions()[:, 2]
+    assert z.min() > top, f"lowest vertex {z.min():.3f} m against the top at {top} m"
+
+
+def test_cloth_left_inside_the_table_is_reported_and_logged(caplog) -> None:
+    """An execution that leaves cloth inside the table: the outcome's bag_bottom_z_m says so, and a warning."""
+    world = PhysicsWorld(seed=0)
+    sim = world.sim
+    top = world.table_z_m
+    sim.set_bag_offsets(np.zeros((len(sim.bag_bodies), 3)))  # its rest shape
+    rest = sim.bag_positions()
+    inside = np.zeros_like(rest)
+    inside[:, 2] = top - PRESSED_M - rest[:, 2].min()
+    result = ExecutionResult(success=True, t=np.zeros(0), q=np.zeros((0, 7)))
+    # the plan's execution stood in for: the settling after it leaves the bag
+    # inside the table, as the 4 cm table box let a pinch do
+    world.driver.execute = lambda plan: result  # type: ignore[method-assign]
+    world.driver.hold = lambda s: sim.set_bag_offsets(inside)  # type: ignore[method-assign]
+    plan = SimpleNamespace(primary=Primitive.GRASP)
+    with caplog.at_level(logging.WARNING, logger="bagbot.physics.world"):
+        world.execute(plan)  # type: ignore[arg-type]
+    outcome = world.last_outcome
+    assert outcome is not None
+    assert outcome.to_dict()["bag_bottom_z_m"] == pytest.approx(
+        top - PRESSED_M, abs=1e-4
+    )
+    assert any(
+        "cloth left inside the table after grasp" in r.getMessage()
+        for r in caplog.records
+    )
+    caplog.clear()
+    world.driver.hold = lambda s: None  # type: ignore[method-assign]
+    sim.set_bag_offsets(np.zeros_like(rest))  # lying on the table
+    with caplog.at_level(logging.WARNING, logger="bagbot.physics.world"):
+        world.execute(plan)  # type: ignore[arg-type]
+    assert world.last_outcome is not None
+    assert world.last_outcome.bag_bottom_z_m > top - world.settings.cloth_radius_m
+    assert not any("inside the table" in r.getMessage() for r in caplog.records)
