@@ -25,6 +25,7 @@ from typing import Any
 from bagbot import faults
 from bagbot.config import RUN_FORMAT_VERSION
 from bagbot.run_errors import RunDirError
+from plugins.checks import json_loads
 from plugins.errors import StateFileError
 from plugins.files import fsync_dir
 
@@ -111,7 +112,7 @@ def load_checkpoint(run_dir: str | Path) -> dict[str, Any]:
             str(path), "no checkpoint: this run directory has nothing to resume"
         )
     try:
-        document = json.loads(path.read_bytes().decode("utf-8"))
+        document = json_loads(path.read_bytes().decode("utf-8"))
     except (OSError, ValueError) as exc:
         reason = getattr(exc, "strerror", None) or exc
         raise StateFileError(

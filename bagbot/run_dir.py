@@ -30,7 +30,7 @@ from bagbot.checkpoint import is_temporary, remove_stale_temporaries, write_atom
 from bagbot.config import RUN_FORMAT_VERSION, RunConfig
 from bagbot.run_errors import RunDirError
 from bagbot.run_lock import LOCK_NAME, RunLock, lock_holder
-from plugins.checks import shown
+from plugins.checks import json_loads, shown, toml_loads
 from plugins.errors import ConfigError, StateFileError
 
 CONFIG_NAME = "config.toml"
@@ -140,12 +140,12 @@ def keep_config_in_meta(run_dir: Path) -> None:
     From the resume on, a hand edit of that run's config is refused as well.
     """
     path = run_dir / META_NAME
-    meta = json.loads(path.read_bytes().decode("utf-8"))
+    meta = json_loads(path.read_bytes().decode("utf-8"))
     if "config_sha256" in meta:
         return
     raw = (run_dir / CONFIG_NAME).read_bytes()
     meta["config_sha256"] = hashlib.sha256(raw).hexdigest()
-    meta["config"] = tomllib.loads(raw.decode("utf-8"))
+    meta["config"] = toml_loads(raw.decode("utf-8"))
     write_atomic(path, json.dumps(meta, indent=2))
 
 
@@ -162,7 +162,7 @@ def write_meta(run_dir: Path) -> None:
         "bagbot_version": __version__,
         "created": time.time(),
         "config_sha256": hashlib.sha256(raw).hexdigest(),
-        "config": tomllib.loads(raw.decode("utf-8")),
+        "config": toml_loads(raw.decode("utf-8")),
     }
     write_atomic(run_dir / META_NAME, json.dumps(meta, indent=2))
 
@@ -180,7 +180,7 @@ def _check_meta(run_dir: Path) -> dict:
     """The run's ``meta.json``; StateFileError when it is missing, broken or of another format."""
     meta_path = run_dir / META_NAME
     try:
-        meta = json.loads(meta_path.read_bytes().decode("utf-8"))
+        meta = json_loads(meta_path.read_bytes().decode("utf-8"))
     except FileNotFoundError:
         if (run_dir / LOCK_NAME).is_file() and not contents(run_dir):
             raise StateFileError(
@@ -262,7 +262,7 @@ def load_run_config(run_dir: str | Path, unfinished_ok: bool = False) -> RunConf
     try:
         raw = path.read_bytes()
         text = raw.decode("utf-8")
-        data = tomllib.loads(text)
+        data = toml_loads(text)
     except FileNotFoundError:
         raise StateFileError(str(path), "missing: the run's config is gone") from None
     except UnicodeDecodeError as exc:

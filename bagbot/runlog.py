@@ -23,6 +23,7 @@ from typing import Any
 
 from bagbot import faults
 from bagbot.run_errors import RunDirError
+from plugins.checks import json_loads
 from plugins.errors import StateFileError
 
 log = logging.getLogger(__name__)
@@ -71,7 +72,7 @@ def log_size(path: str | Path) -> int:
 
 def _parse(path: Path, line: bytes, offset: int) -> dict[str, Any]:
     try:
-        record = json.loads(line)
+        record = json_loads(line)
     except ValueError:
         raise StateFileError(
             str(path), f"line at byte {offset} is not a JSON record"

@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from learners.errors import LearnerSaveError
+from plugins.checks import json_loads
 from plugins.errors import BagbotError, StateFileError
 from plugins.files import fsync_dir
 from plugins.learner import Learner
@@ -80,8 +81,8 @@ def loads(text: str | bytes, source: FactorySource, path: str = MEMORY) -> Learn
             schema, another learner, or a state the learner rejects.
     """
     try:
-        document = json.loads(text)
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        document = json_loads(text)
+    except ValueError as exc:  # JSONDecodeError, UnicodeDecodeError, too deep
         raise StateFileError(path, f"not valid JSON ({exc})") from exc
     return from_document(document, source, path)
 

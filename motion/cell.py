@@ -297,6 +297,17 @@ def cell_table(
 RENAMED_KEYS: dict[str, str] = {"speed_scale": "joint_velocity_scale"}
 
 
+def _float(source: str, key: str, value: int | float) -> float:
+    """``value`` as a float; an integer too large for one (a 400-digit TOML int) is a ConfigError."""
+    try:
+        return float(value)
+    except OverflowError:
+        digits = len(str(abs(int(value))))
+        raise ConfigError(
+            source, f"an integer of {digits} digits is too large for a number", key
+        ) from None
+
+
 def cell_from_dict(data: dict[str, Any], source: str = "<dict>") -> Cell:
     """Build a :class:`Cell` from a mapping of cell keys (unknown keys are errors)."""
     known = {f.name for f in fields(Cell)}
@@ -325,7 +336,7 @@ def cell_from_dict(data: dict[str, Any], source: str = "<dict>") -> Cell:
                 isinstance(v, int | float) and not isinstance(v, bool) for v in value
             ):
                 raise ConfigError(source, f"expected numbers, got {value!r}", key)
-            kwargs[key] = tuple(float(v) for v in value)
+            kwargs[key] = tuple(_float(source, key, v) for v in value)
         elif key in _JOINT_KEYS:
             if value is None:  # to_dict's unset
                 continue
@@ -339,11 +350,11 @@ def cell_from_dict(data: dict[str, Any], source: str = "<dict>") -> Cell:
                 isinstance(v, int | float) and not isinstance(v, bool) for v in value
             ):
                 raise ConfigError(source, f"expected numbers, got {value!r}", key)
-            kwargs[key] = tuple(float(v) for v in value)
+            kwargs[key] = tuple(_float(source, key, v) for v in value)
         else:
             if isinstance(value, bool) or not isinstance(value, int | float):
                 raise ConfigError(source, f"expected a number, got {value!r}", key)
-            kwargs[key] = float(value)
+            kwargs[key] = _float(source, key, value)
     try:
         return Cell(**kwargs)
     except InvalidValueError as exc:  # a range the Cell checks: name the file too

@@ -191,6 +191,26 @@ def read_text(path: str | Path, what: str = "file") -> str:
         ) from None
 
 
+def json_loads(data: str | bytes) -> Any:
+    """``json.loads``; a document nested too deeply for the parser is a ValueError too.
+
+    Python's parsers recurse per level of nesting: ``[[[...]]]`` 100 000 deep
+    raised RecursionError, which every reader's ``except ValueError`` missed.
+    """
+    try:
+        return json.loads(data)
+    except RecursionError:
+        raise ValueError("nested too deeply") from None
+
+
+def toml_loads(text: str) -> dict[str, Any]:
+    """``tomllib.loads``; a document nested too deeply is a TOMLDecodeError (a ValueError)."""
+    try:
+        return tomllib.loads(text)
+    except RecursionError:
+        raise tomllib.TOMLDecodeError("nested too deeply") from None
+
+
 def read_document(
     path: str | Path, what: str = "file", fmt: str | None = None
 ) -> dict[str, Any]:
@@ -199,7 +219,7 @@ def read_document(
     text = read_text(p, what)
     fmt = fmt or ("json" if p.suffix.lower() == ".json" else "toml")
     try:
-        data = json.loads(text) if fmt == "json" else tomllib.loads(text)
+        data = json_loads(text) if fmt == "json" else toml_loads(text)
     except ValueError as exc:  # JSONDecodeError and TOMLDecodeError both are
         first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise ConfigError(

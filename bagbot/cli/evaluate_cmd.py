@@ -7,7 +7,6 @@ K attempts per step, and K from step 1 and from step 2, on the run's world
 from __future__ import annotations
 
 import argparse
-import json
 import logging
 from pathlib import Path
 from typing import Any
@@ -29,6 +28,7 @@ from bagbot.registry import default_plugins
 from bagbot.run_dir import LEARNER_NAME, check_directory, load_run_config
 from bagbot.run_lock import RunLock
 from learners.persistence import from_document, load_learner
+from plugins.checks import json_loads
 from plugins.errors import StateFileError
 
 log = logging.getLogger(__name__)
@@ -145,7 +145,7 @@ def _load_learner(path: Path, given: list[str] | None) -> Any:
     if not given:
         return load_learner(path, registry)
     try:
-        document = json.loads(path.read_bytes())
+        document = json_loads(path.read_bytes())
     except (OSError, ValueError) as exc:
         raise StateFileError(str(path), f"not a readable learner file ({exc})") from exc
     if isinstance(document, dict) and isinstance(document.get("hyperparameters"), dict):

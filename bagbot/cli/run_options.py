@@ -18,6 +18,7 @@ from typing import Any
 
 from bagbot.cli.checks import flag_int
 from bagbot.config import RunConfig
+from plugins.checks import toml_loads
 from plugins.errors import ConfigError, InvalidValueError
 
 
@@ -177,7 +178,7 @@ def parse_learner_param(text: str) -> tuple[str, Any]:
             "--learner-param", text, "a KEY of letters, digits, '_', '-' or '.'"
         )
     try:
-        parsed = tomllib.loads(f"v = {value}")["v"]
+        parsed = toml_loads(f"v = {value}")["v"]
     except tomllib.TOMLDecodeError:
         if value in ("nan", "inf") or not _BARE_WORD.fullmatch(value):
             raise InvalidValueError(

@@ -102,3 +102,22 @@ def test_a_cell_built_from_a_mapping_keeps_the_plain_error() -> None:
     with pytest.raises(InvalidValueError) as info:
         cell_from_dict({"table_margin_m": -1.0})
     assert type(info.value) is InvalidValueError and info.value.name == "table_margin_m"
+
+
+@pytest.mark.parametrize(
+    ("line", "key"),
+    [
+        ("table_z_m = 1" + "0" * 400, "table_z_m"),
+        ("workspace_min_m = [1" + "0" * 400 + ", 0, 0]", "workspace_min_m"),
+        ("home_q_rad = [1" + "0" * 400 + ", 0, 0, 0, 0, 0, 0]", "home_q_rad"),
+    ],
+)
+def test_an_integer_too_large_for_a_float_is_refused_naming_the_key(
+    tmp_path, line, key
+) -> None:
+    """A 401-digit integer in a cell file: ConfigError naming the file and key, not OverflowError."""
+    p = tmp_path / "c.toml"
+    p.write_text(line + "\n", encoding="utf-8")
+    with pytest.raises(ConfigError, match="401 digits is too large") as info:
+        load_cell(p)
+    assert info.value.key == key and str(p) in str(info.value)
