@@ -29,6 +29,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from bagbot.cell_config import load_real_config
+from bagbot.console import ask
 from bagbot.real_driver import create_driver, create_gripper
 from bagbot.real_settings import RealSettings
 from bagbot.table_check import TableCheck, check_table
@@ -64,9 +65,9 @@ class OperatorDeclinedError(DriverError):
 
 
 def console_confirm(question: str) -> bool:
-    """Ask on the terminal; only "y" or "yes" is a yes."""
+    """Ask the operator (the question on stderr); only "y" or "yes" is a yes."""
     try:
-        answer = input(f"{question} [y/N] ")
+        answer = ask(f"{question} [y/N] ")
     except (EOFError, OSError):  # no terminal: never a yes
         return False
     return answer.strip().lower() in ("y", "yes")

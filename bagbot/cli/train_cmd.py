@@ -35,6 +35,7 @@ from bagbot.cli.run_options import (
     quiet_refused_plans,
     robot_time_text,
 )
+from bagbot.console import ask
 from bagbot.resume import open_resume
 from bagbot.run_dir import CONFIG_NAME, load_run_config
 from bagbot.run_errors import RunStoppedError
@@ -127,7 +128,7 @@ def ask_gate(record: dict[str, Any]) -> bool:
     prompt = f"{obs.get('state')} -> {nxt.get('state')} reward {record.get('reward')}: valid step? [y/n] "
     while True:
         try:
-            answer = input(prompt).strip().lower()
+            answer = ask(prompt).strip().lower()
         except EOFError:  # no operator: stop rather than guess
             raise GateClosedError() from None
         if answer in ("y", "yes"):
