@@ -35,7 +35,7 @@ def test_the_motion_question_is_asked_on_stderr(monkeypatch, capsys) -> None:
 def test_train_json_with_the_human_gate_prints_one_json_document(
     tmp_path, monkeypatch, capsys
 ) -> None:
-    """train --human-gate --json: stdout parses as JSON; the gate's questions are on stderr."""
+    """A run with --human-gate --json: stdout parses as JSON; the gate's questions are on stderr."""
     monkeypatch.setattr(sys, "stdin", io.StringIO("y\n" * 4))
     argv = ["train", "--steps-per-state", "1", "--human-gate", "--json"]
     assert main([*argv, "--run-dir", str(tmp_path / "run")]) == 0
