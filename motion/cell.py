@@ -64,7 +64,8 @@ class Cell:
             are timed to (TOPP-RA) and checked against, in (0, 1]. The TOML
             key was ``speed_scale`` before; that key is still read, with a
             deprecation warning (:data:`RENAMED_KEYS`).
-        accel_scale: Fraction of the joint acceleration limits used, in (0, 1].
+        accel_scale: Fraction of the joint acceleration limits used, in
+            [0.01, 1] (:data:`MIN_SCALE`; the velocity scale's range too).
         tcp_offset_m: Distance from the flange to the TCP along the flange z
             axis, metres. Unset (None): the gripper's fingertip centre
             (``GripperGeometry.tcp_offset_m``) plus ``gripper_mount_m``; the
@@ -243,9 +244,15 @@ def _joint_vector(key: str, value: Any) -> tuple[float, ...]:
     return tuple(float(v) for v in value)
 
 
+#: The smallest speed or acceleration scale: a plan's duration grows as one
+#: over it, and its checks and samples with that (at 0.001 a GRASP+LIFT lasted
+#: 26 min and took 2 GB to plan).
+MIN_SCALE = 0.01
+
+
 def _positive_fraction(key: str, value: float) -> None:
-    if not 0.0 < value <= 1.0:
-        raise InvalidValueError(key, value, "a fraction in (0, 1]")
+    if not MIN_SCALE <= value <= 1.0:
+        raise InvalidValueError(key, value, f"a fraction in [{MIN_SCALE}, 1]")
 
 
 #: The cell's own keys ("gripper" is a key and a table's name: a flat file's

@@ -36,6 +36,7 @@ from bagbot.cli.checks import (
     refuse_height_with_to,
 )
 from bagbot.cli.renamed_flags import add_renamed_flag, take_renamed_flags
+from motion.cell import MIN_SCALE
 from motion.check import PlanChecker, plan_arrays
 from motion.controller import backend_names
 from motion.drivers.dry_run import DryRunDriver
@@ -312,9 +313,7 @@ def run(args: argparse.Namespace) -> int:
     to = parse_point(args.to, "--to")
     refuse_height_with_to(second, args.height, to)
     flag_number("--height", args.height, 0.0, 2.0, low_open=True, unit=" m")
-    flag_number(
-        "--joint-velocity-scale", args.joint_velocity_scale, 0.0, 1.0, low_open=True
-    )
+    flag_number("--joint-velocity-scale", args.joint_velocity_scale, MIN_SCALE, 1.0)
     check_output_file("--export", args.export, (".npz",))
     if args.view:
         from bagbot.view.serve import check_view

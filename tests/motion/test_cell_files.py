@@ -121,3 +121,13 @@ def test_an_integer_too_large_for_a_float_is_refused_naming_the_key(
     with pytest.raises(ConfigError, match="401 digits is too large") as info:
         load_cell(p)
     assert info.value.key == key and str(p) in str(info.value)
+
+
+@pytest.mark.parametrize("key", ["joint_velocity_scale", "accel_scale"])
+def test_a_scale_below_a_hundredth_is_refused_naming_the_file(tmp_path, key) -> None:
+    """A 0.001 speed or acceleration scale (a 26 min, 2 GB plan): refused with its range."""
+    p = tmp_path / "c.toml"
+    p.write_text(f"{key} = 0.001\n", encoding="utf-8")
+    with pytest.raises(InvalidValueError, match=r"\[0.01, 1\]") as info:
+        load_cell(p)
+    assert info.value.name == key and str(p) in str(info.value)
