@@ -250,6 +250,12 @@ def run(args: argparse.Namespace) -> int:
         return EXIT_STOPPED
     summary = trainer.summary()
     summary["run_dir"] = str(run_dir)
+    if not summary["finished"]:  # --max-records stopped it: say so, and how to go on
+        print(
+            f"bagbot: stopped after {args.max_records} records (--max-records), the run "
+            f"unfinished; continue with: {resume_command(args, run_dir)}",
+            file=sys.stderr,
+        )
     if args.evaluate:
         summary["evaluation"] = evaluation.evaluate(
             trainer.config, trainer.learner

@@ -1,4 +1,4 @@
-"""The operator's questions go to stderr, so a command's stdout (``--json``) stays its output alone."""
+"""What the operator is told apart from the output: questions and an unfinished run on stderr, stdout (--json) the output alone."""
 
 from __future__ import annotations
 
@@ -43,3 +43,19 @@ def test_train_json_with_the_human_gate_prints_one_json_document(
     summary = json.loads(out)
     assert summary["steps"] == 4
     assert err.count("valid step? [y/n]") == 4
+
+
+def test_a_run_stopped_by_max_records_says_it_is_unfinished(tmp_path, capsys) -> None:
+    """--max-records 2 of 8 steps: exit 0, one stderr line with the resume command, finished false."""
+    run = tmp_path / "run"
+    argv = ["train", "--steps-per-state", "2", "--max-records", "2", "--json"]
+    assert main([*argv, "--run-dir", str(run)]) == 0
+    out, err = capsys.readouterr()
+    assert json.loads(out)["finished"] is False
+    assert err.strip() == (
+        f"bagbot: stopped after 2 records (--max-records), the run unfinished; "
+        f"continue with: bagbot train --resume {run}"
+    )
+    assert main(["train", "--resume", str(run), "--json"]) == 0
+    out, err = capsys.readouterr()
+    assert json.loads(out)["finished"] is True and "stopped after" not in err
