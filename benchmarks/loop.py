@@ -25,6 +25,7 @@ sys.path[:] = [
 ]
 
 from bagbot import training  # noqa: E402
+from bagbot.cli.arg_types import count  # noqa: E402
 from bagbot.config import RunConfig  # noqa: E402
 
 TARGET_STEP_MS = 100.0
@@ -39,9 +40,9 @@ def _pct(values: list[float], q: float) -> float:
 def main() -> int:
     """Run the benchmark and print one table."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--steps-per-state", type=int, default=10)
+    parser.add_argument("--steps-per-state", type=count(1), default=10)
     parser.add_argument("--planning", choices=("full", "skip"), default="full")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=count(0), default=0)
     args = parser.parse_args()
     config = RunConfig().replace(
         sim={"planning": args.planning},

@@ -26,7 +26,9 @@ _here = str(Path(__file__).resolve().parent)
 sys.path[:] = [p for p in sys.path if str(Path(p or ".").resolve()) != _here]
 
 import numpy as np  # noqa: E402
+import qpsolvers  # noqa: E402
 
+from bagbot.cli.arg_types import count  # noqa: E402
 from motion.cartesian import servo_line, servo_settings  # noqa: E402
 from motion.controller import ControllerSettings, make_controller  # noqa: E402
 from motion.model import RobotModel  # noqa: E402
@@ -275,9 +277,9 @@ def stat_row(
 def main() -> None:
     """Run every row and print the table."""
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--ticks", type=int, default=5000)
-    ap.add_argument("--segments", type=int, default=40)
-    ap.add_argument("--plans", type=int, default=10, help="repeats per pair")
+    ap.add_argument("--ticks", type=count(1), default=5000)
+    ap.add_argument("--segments", type=count(1), default=40)
+    ap.add_argument("--plans", type=count(1), default=10, help="repeats per pair")
     ap.add_argument(
         "--solvers",
         default="daqp",
@@ -294,7 +296,14 @@ def main() -> None:
     names: tuple[str, ...] = ("osqp", "placo")
     if not args.no_numpy:
         names += (f"osqp {NUMPY}", f"placo {NUMPY}")
-    names += tuple(f"qpsolvers:{s}" for s in args.solvers.split(",") if s)
+    wanted = [s for s in args.solvers.split(",") if s]
+    unknown = [s for s in wanted if s not in qpsolvers.available_solvers]
+    if unknown:  # refused before the minutes of ticks, not by a traceback after
+        ap.error(
+            f"--solvers: {', '.join(unknown)} not available; qpsolvers has: "
+            f"{', '.join(sorted(qpsolvers.available_solvers))}"
+        )
+    names += tuple(f"qpsolvers:{s}" for s in wanted)
     ticks = bench_ticks(model, names, targets)
     anchor_wall, anchor_cpu = ticks.pop(PlacoAnchor.name)
     rows = [

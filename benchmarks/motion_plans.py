@@ -25,6 +25,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from bagbot.cli.arg_types import count
 from motion.check import PlanChecker
 from motion.controller import backend_names
 from motion.errors import MotionError
@@ -152,9 +153,11 @@ def random_plans(n: int, seed: int = 0) -> dict:
 def main(argv: list[str] | None = None) -> int:
     """Print the timing table, or the random-plan safety figures."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--random", type=int, default=0, metavar="N", help="N random plans")
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--repeats", type=int, default=15)
+    ap.add_argument(
+        "--random", type=count(0), default=0, metavar="N", help="N random plans"
+    )
+    ap.add_argument("--seed", type=count(0), default=0)
+    ap.add_argument("--repeats", type=count(1), default=15)
     ap.add_argument("--backend", default="osqp", choices=backend_names())
     args = ap.parse_args(argv)
     if args.random:

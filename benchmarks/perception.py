@@ -22,6 +22,7 @@ from collections.abc import Callable  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+from bagbot.cli.arg_types import count  # noqa: E402
 from perception import synthetic  # noqa: E402
 from perception.geometry import CameraModel, default_camera  # noqa: E402
 from perception.pipeline import Perceiver  # noqa: E402
@@ -57,7 +58,7 @@ def camera_at(width: int, height: int) -> CameraModel:
 def main() -> None:
     """Time perceive() per resolution and state; print one table."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=300)
+    parser.add_argument("--repeats", type=count(1), default=300)
     args = parser.parse_args()
     rows = []
     for width, height in ((640, 480), (1280, 720)):

@@ -40,6 +40,7 @@ from dataclasses import replace  # noqa: E402
 import cv2  # noqa: E402
 import numpy as np  # noqa: E402
 
+from bagbot.cli.arg_types import count  # noqa: E402
 from perception import synthetic as syn  # noqa: E402
 from perception.colour_fit import fit_colours  # noqa: E402
 from perception.frames import RGBDFrame  # noqa: E402
@@ -236,8 +237,10 @@ def index_drift_cm(settings: PerceptionSettings, yaws: int = 24) -> dict[str, fl
 def main() -> None:
     """Print the robustness table and the index-drift table."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--poses", type=int, default=8, help="frames per state per row")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--poses", type=count(1), default=8, help="frames per state per row"
+    )
+    parser.add_argument("--seed", type=count(0), default=0)
     args = parser.parse_args()
     t0 = time.perf_counter()
     table = rows(args.poses, args.seed)

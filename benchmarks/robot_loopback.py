@@ -27,6 +27,7 @@ from plans import HOME, cosine_move  # noqa: E402
 from robotiq_sim import RobotiqModbusServer, SimulatedRobotiq  # noqa: E402
 from rosbridge_server import ACTION, JOINT_STATES, LBR_JOINTS, RosbridgeTestServer  # noqa: E402
 
+from bagbot.cli.arg_types import count  # noqa: E402
 from motion.drivers.lbr_ros2 import LbrRos2Driver  # noqa: E402
 from motion.drivers.lbr_settings import LbrRos2Settings  # noqa: E402
 from motion.drivers.robotiq import RobotiqGripper, RobotiqSettings  # noqa: E402
@@ -110,7 +111,7 @@ def gripper_rows(reads: int = 100) -> list[tuple[str, list[float]]]:
 def main() -> None:
     """Measure and print the table."""
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--runs", type=int, default=5)
+    parser.add_argument("--runs", type=count(1), default=5)
     args = parser.parse_args()
     rows = arm_rows(args.runs) + gripper_rows()
     print(f"{'quantity (loopback)':<46}{'median ms':>10} {'max ms':>9}")

@@ -28,6 +28,8 @@ sys.path[:] = [
 
 import matplotlib  # noqa: E402
 
+from bagbot.cli.arg_types import count, listed, number  # noqa: E402
+
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
@@ -39,10 +41,8 @@ from bagbot.efficiency import (  # noqa: E402
     run_sample_efficiency,
     split_available,
 )
-
-
-def _numbers(text: str, kind: type) -> list:
-    return [kind(v) for v in text.split(",") if v.strip()]
+from perception.profiles import load_profile  # noqa: E402
+from plugins.errors import BagbotError  # noqa: E402
 
 
 def _plot(results: list[dict], path: Path) -> None:
@@ -84,29 +84,44 @@ def _plot(results: list[dict], path: Path) -> None:
 def main() -> int:
     """Run the benchmark, print the tables, write the JSON and the plot."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, default=20)
-    parser.add_argument("--budgets", default="10,20,30,40,50,100")
+    parser.add_argument("--seeds", type=count(1), default=20)
+    parser.add_argument(
+        "--budgets", type=listed(count(1)), default="10,20,30,40,50,100"
+    )
     parser.add_argument("--learners", default=",".join(LEARNERS))
-    parser.add_argument("--roughness", default="0,0.3")
+    parser.add_argument("--roughness", type=listed(number(0.0)), default="0,0.3")
     parser.add_argument("--bag", default="bag1")
     parser.add_argument("--planning", choices=("full", "skip"), default="skip")
     parser.add_argument(
         "--observer", choices=("perception", "oracle"), default="oracle"
     )
-    parser.add_argument("--attempts", type=int, default=10)
-    parser.add_argument("--jobs", type=int, default=1)
+    parser.add_argument("--attempts", type=count(1), default=10)
+    parser.add_argument("--jobs", type=count(1), default=1)
     parser.add_argument("--out", default="results/sample_efficiency")
     args = parser.parse_args()
-    budgets = _numbers(args.budgets, int)
+    budgets = args.budgets
     wanted = [n.strip() for n in args.learners.split(",") if n.strip()]
-    present, missing = split_available(wanted, registry.load().learners)
+    learners = registry.load().learners
+    unknown = [n for n in wanted if n not in learners.names()]
+    if unknown or not wanted:
+        parser.error(
+            f"--learners: unknown {', '.join(unknown) or '(none given)'}; "
+            f"registered: {', '.join(sorted(learners.names()))}"
+        )
+    present, missing = split_available(wanted, learners)
     for name, hint in missing.items():
         print(f"{name}: not installed; {hint}")
+    try:  # every setting refused now (an unknown bag, a bad roughness), not mid-run
+        load_profile(args.bag)
+        for roughness in args.roughness:
+            RunConfig().replace(sim={"bag": args.bag, "roughness": roughness})
+    except BagbotError as exc:
+        parser.error(str(exc))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     results = []
     t0 = time.perf_counter()
-    for roughness in _numbers(args.roughness, float):
+    for roughness in args.roughness:
         base = RunConfig().replace(
             sim={
                 "bag": args.bag,

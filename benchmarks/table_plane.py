@@ -28,6 +28,7 @@ import time  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+from bagbot.cli.arg_types import count, number  # noqa: E402
 from perception import synthetic  # noqa: E402
 from perception.geometry import default_camera  # noqa: E402
 from perception.render import render_scene  # noqa: E402
@@ -44,15 +45,18 @@ CENTRE = (0.55, 0.0)
 def main() -> None:
     """Fit random planes and print the table."""
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--planes", type=int, default=50)
-    parser.add_argument("--noise-mm", type=float, default=2.0)
+    parser.add_argument("--planes", type=count(1), default=50)
+    parser.add_argument("--noise-mm", type=number(0.0, 100.0), default=2.0)
     parser.add_argument(
         "--stereo", action="store_true", help="D435 stereo noise instead of --noise-mm"
     )
     parser.add_argument(
-        "--threshold-mm", type=float, default=None, help="RANSAC inlier threshold"
+        "--threshold-mm",
+        type=number(0.0, 1000.0, low_open=True),
+        default=None,
+        help="RANSAC inlier threshold",
     )
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=count(0), default=0)
     args = parser.parse_args()
     settings = TableFitSettings()
     if args.threshold_mm is not None:
