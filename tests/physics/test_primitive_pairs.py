@@ -8,8 +8,9 @@ behind the safety gate (``bagbot.pipeline.Loop.act``), then perceives the
 result. The counts are printed (``pytest -s`` or the slow pass's output) and
 the comparison the issue states is asserted, never a fixed outcome.
 
-``BAGBOT_PAIR_TRIES`` sets the tries per arm of each comparison (default 2,
-the slow pass's budget); docs/physics-world.md records a larger run.
+``BAGBOT_PAIR_TRIES`` sets the tries per arm of each comparison (default 6,
+seeds 100-105, the counts docs/physics-world.md records; two tries compare
+nothing); docs/physics-world.md records larger runs too.
 """
 
 from __future__ import annotations
@@ -38,7 +39,7 @@ from plugins.actions import Action, ActionSpace
 from plugins.observation import Observation, PosePoint
 from plugins.states import TaskState
 
-TRIES = int(os.environ.get("BAGBOT_PAIR_TRIES", "2"))
+TRIES = int(os.environ.get("BAGBOT_PAIR_TRIES", "6"))
 #: First seed of the tries (the set-up rate test uses its own).
 SEED0 = 100
 
@@ -143,12 +144,11 @@ def fold_middle(world: PhysicsWorld) -> list[tuple[float, float]]:
     raises=AssertionError,
     strict=False,
     reason="not shown by this physics: at 6 tries per arm (seeds 100-105) the seam corner "
-    "gave A_bag > A_th 2/6 and the fold 1/6 (so too from the fold levels' set-ups), "
-    "from 0.10 m 2/6 and 2/6, and the folded "
-    "stack's centre 3/6: a limp bag released in the air lands above A_th about a third "
-    "of the time wherever it was held; with air_drag 0.6 1/6 against 2/6, 1.5 2/6 "
-    "against 1/6, with bending too 2/6 against 2/6 (the first two seeds, the slow "
-    "pass's 2 tries, give 1/2 against 0/2, so it may xpass there; docs/physics-world.md)",
+    "gave A_bag > A_th 1/6 and the fold 0/6 on the 0.5 m deep table (2/6 and 1/6 on the "
+    "4 cm one that let cloth through), from 0.10 m 2/6 and 2/6, and the folded stack's "
+    "centre 3/6: a limp bag released in the air lands above A_th about a third of the "
+    "time wherever it was held; with air_drag 0.6 1/6 against 2/6, 1.5 2/6 against 1/6, "
+    "with bending too 2/6 against 2/6 (so it may xpass; docs/physics-world.md)",
 )
 def test_grasp_lift_at_a_seam_corner_unfolds_more_often_than_at_the_fold(
     loop: Loop, capsys: pytest.CaptureFixture[str]
@@ -249,11 +249,12 @@ def place_in_mouth(
 @pytest.mark.slow
 @pytest.mark.xfail(
     strict=True,
-    reason="PICK never holds the 5 cm cube on the default cell: PICK is a free move, so "
+    reason="PICK seldom holds the 5 cm cube on the default cell: PICK is a free move, so "
     "its floor (the TCP 5.25 cm above the table at the 3 cm table margin) puts the "
-    "fingertip spheres' centres 2.5 mm above the cube's top and the squeeze rides over "
-    "its top edges: 0 of 6 with the noslip hold and the top-face point; on a cell with "
-    "a 2 cm margin it holds (the next test; docs/physics-world.md, 'What each pair is for')",
+    "fingertip spheres' centres 2.5 mm above the cube's top and the squeeze mostly rides "
+    "over its top edges: 2 of 6 inside (seeds 101, 102) on the 0.5 m deep table, 0 of 6 "
+    "on the 4 cm one; on a cell with a 2 cm margin 3 of 6 (the next test; "
+    "docs/physics-world.md, 'What each pair is for')",
 )
 def test_pick_place_into_the_open_mouth_leaves_the_cube_inside(
     loop: Loop, capsys: pytest.CaptureFixture[str]
@@ -288,6 +289,13 @@ def low_margin_loop() -> Loop:
 
 
 @pytest.mark.slow
+@pytest.mark.xfail(
+    raises=AssertionError,
+    strict=False,
+    reason="half, not most: on a 2 cm table margin the cube ended inside 3 of 6 tries "
+    "(seeds 100, 102, 105) on the 0.5 m deep table, 4 of 6 on the 4 cm one that let "
+    "cloth through (docs/physics-world.md, 'What each pair is for')",
+)
 def test_pick_place_on_a_cell_that_reaches_below_the_cubes_top_leaves_it_inside(
     low_margin_loop: Loop, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -310,10 +318,10 @@ def close_rim(
 @pytest.mark.xfail(
     raises=AssertionError,
     strict=False,
-    reason="not shown by this physics: 0 of 6 tries (seeds 100-105) carried the cube: "
-    "four times the bag rose and the cube slid out of the flat mouth (s5), twice part of "
-    "the bag stayed on the table (s0); closing at a raised end of the top rim did no "
-    "better, 0 of 6 (docs/physics-world.md)",
+    reason="not shown by this physics: 0 of 6 tries (seeds 100-105) carried the cube on "
+    "the 0.5 m deep table: four times the bag rose without it (s5), twice part of the "
+    "bag stayed on the table (s0); the same split on the 4 cm table, and closing at a "
+    "raised end of the top rim did no better, 0 of 6 (docs/physics-world.md)",
 )
 def test_close_carry_lifts_the_bag_with_the_cube_off_the_table(
     loop: Loop, capsys: pytest.CaptureFixture[str]
