@@ -74,3 +74,14 @@ def test_unreadable_and_invalid_files(tmp_path):
 def test_format_version_is_current():
     """A fresh config carries the current run format."""
     assert RunConfig().to_dict()["format_version"] == RUN_FORMAT_VERSION
+
+
+@pytest.mark.parametrize(
+    ("key", "flag"), [("seed", "--seed"), ("steps_per_state", "--steps-per-state")]
+)
+def test_a_run_setting_among_the_learner_params_is_refused_naming_both(key, flag):
+    """[train.learner_params] seed or steps_per_state: refused, naming the run's own key and flag."""
+    with pytest.raises(ConfigError) as err:
+        RunConfig().replace(train={"learner_params": {key: 7}})
+    assert err.value.key == f"train.learner_params.{key}"
+    assert f"[train] {key}" in str(err.value) and flag in str(err.value)
