@@ -50,6 +50,8 @@ from motion.timing import TimingError
 from plugins.errors import InvalidValueError
 from plugins.states import Primitive, parse_pair
 
+#: The 3D view's port when --port is not given.
+DEFAULT_VIEW_PORT = 8080
 EXIT_INFEASIBLE = 1
 #: No point of the cell lies farther than this from the base (the arm reaches 0.82 m).
 MAX_COORDINATE_M = 10.0
@@ -126,7 +128,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "Ctrl+C stops it",
     )
     p.add_argument(
-        "--port", type=int, default=8080, help="--view: the page's port (default 8080)"
+        "--port", type=int, default=None, help="--view: the page's port (default 8080)"
     )
     p.set_defaults(func=run)
 
@@ -315,9 +317,12 @@ def run(args: argparse.Namespace) -> int:
     flag_number("--height", args.height, 0.0, 2.0, low_open=True, unit=" m")
     flag_number("--joint-velocity-scale", args.joint_velocity_scale, MIN_SCALE, 1.0)
     check_output_file("--export", args.export, (".npz",))
+    if args.port is not None and not args.view:  # a port for nothing: say so
+        raise InvalidValueError("--port", args.port, "a port for --view, given with it")
     if args.view:
         from bagbot.view.serve import check_view
 
+        args.port = DEFAULT_VIEW_PORT if args.port is None else args.port
         check_view(args.port)
     if args.plot is not None:
         check_output_file("--plot", args.plot, plot_suffixes())

@@ -183,3 +183,12 @@ def test_lone_lift_goes_up_where_the_tcp_is(capsys) -> None:
     assert lift["end_error_m"] < 2e-3
     assert main(["dry-run", "lift", "--at", "0.5,0,0.02", "--height", "0.05"]) == 2
     assert "--at" in capsys.readouterr().err
+
+
+def test_a_port_without_the_view_is_refused(capsys) -> None:
+    """--port without --view: one line naming --port, exit 2 (it served nothing)."""
+    from bagbot.cli.main import main
+
+    assert main(["dry-run", "grasp", "--at", "0.55,0,0.02", "--port", "80"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--port=80" in err[0] and "--view" in err[0]
