@@ -42,7 +42,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument(
         "run_dir", metavar="RUN_DIR", help="a finished run directory (bagbot train)"
     )
-    add_run_options(parser, training=False)
+    add_run_options(parser, training=False, config_file=False)
     add_real_options(parser)
     parser.set_defaults(func=run)
 
@@ -85,11 +85,6 @@ def _evaluate(args: argparse.Namespace, run_dir: Path) -> int:
     if args.world:
         changes["world"] = args.world
     config = apply_flags(config, changes, args)
-    if args.config:
-        raise StateFileError(
-            args.config,
-            "evaluate uses the run directory's config; change it with flags",
-        )
     learner = _load_learner(learner_path, args.learner_param)
     run_world_state = run_world_state_for(run_dir, config)
     total = config.eval.attempts * 6

@@ -22,11 +22,14 @@ from plugins.checks import toml_loads
 from plugins.errors import ConfigError, InvalidValueError
 
 
-def add_run_options(parser: argparse.ArgumentParser, training: bool = True) -> None:
-    """Add the config file and the flags that set its common fields."""
-    parser.add_argument(
-        "--config", metavar="FILE.toml", help="run configuration (TOML)"
-    )
+def add_run_options(
+    parser: argparse.ArgumentParser, training: bool = True, config_file: bool = True
+) -> None:
+    """Add the config file (unless ``config_file`` is False) and the flags that set its common fields."""
+    if config_file:  # evaluate runs on the run directory's own config
+        parser.add_argument(
+            "--config", metavar="FILE.toml", help="run configuration (TOML)"
+        )
     parser.add_argument("--world", help="world name (default: sim)")
     parser.add_argument("--bag", help="bag profile of the sim world: bag1, bag2, bag3")
     parser.add_argument("--seed", type=int, help="seed of the run")

@@ -329,7 +329,7 @@ def evaluate_cases() -> list[Case]:
             ("--cell", "", "--cell"),
         )
     ]
-    # evaluate runs on the run directory's own config: a --config is refused by name
+    # evaluate runs on the run directory's own config: it takes no --config (argparse refuses it)
     cases.append(
         Case(
             "flag-name",
