@@ -30,6 +30,20 @@ def _keywords(factory: Callable[..., Any]) -> set[str] | None:
     return {p.name for p in params if p.kind in keyword}
 
 
+def _required(factory: Callable[..., Any]) -> set[str]:
+    """The keyword names ``factory`` cannot do without (no default); empty when it cannot tell."""
+    try:
+        params = inspect.signature(factory).parameters.values()
+    except (TypeError, ValueError):
+        return set()
+    keyword = (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)
+    return {
+        p.name
+        for p in params
+        if p.kind in keyword and p.default is inspect.Parameter.empty
+    }
+
+
 T = TypeVar("T")
 
 
@@ -107,6 +121,13 @@ class Registry(Generic[T]):
                     f"{self.kind} {name!r} does not take the option(s) "
                     f"{', '.join(unknown)}; it takes: {', '.join(sorted(accepted)) or 'none'}",
                 )
+        missing = sorted(_required(factory) - set(kwargs))
+        if missing:  # named here, not as a Python TypeError about __init__
+            raise PluginError(
+                self.entry(name).provider,
+                f"{self.kind} {name!r} needs the option(s) {', '.join(missing)}; "
+                f"given: {', '.join(sorted(kwargs)) or 'none'}",
+            )
         try:
             return factory(**kwargs)
         except TypeError as exc:

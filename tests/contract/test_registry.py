@@ -68,3 +68,19 @@ def test_autoload_switch(monkeypatch, value, expected):
     """BAGBOT_DISABLE_PLUGIN_AUTOLOAD turns entry-point autoload off."""
     monkeypatch.setenv("BAGBOT_DISABLE_PLUGIN_AUTOLOAD", value)
     assert autoload_enabled() is expected
+
+
+def test_a_factory_missing_a_required_option_is_named_not_a_type_error():
+    """create() without an option the factory needs: PluginError naming it and what was given."""
+
+    class FileCamera:
+        def __init__(self, color: str, depth: str = "") -> None:
+            self.color = color
+
+    reg = Registry("camera")
+    reg.add("files", FileCamera, provider="built-in")
+    with pytest.raises(PluginError) as info:
+        reg.create("files", depth="d.png")
+    assert "camera 'files' needs the option(s) color; given: depth" in str(info.value)
+    assert "__init__" not in str(info.value)
+    assert reg.create("files", color="c.png").color == "c.png"
