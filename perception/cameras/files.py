@@ -46,11 +46,20 @@ def load_color(path: str | Path) -> np.ndarray:
     """Read a colour image as (H, W, 3) uint8 BGR (grey images become 3 channels)."""
     path = Path(path)
     _check_file(path)
-    image = cv2.imread(str(path), cv2.IMREAD_COLOR)
-    if image is None:
+    raw = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+    if raw is None:
         raise ImageReadError(str(path), "not a readable image (PNG or JPG expected)")
-    if image.size == 0:
+    if raw.size == 0:
         raise ImageReadError(str(path), "the image has no pixels")
+    if raw.dtype != np.uint8:  # IMREAD_COLOR would scale a depth PNG into a grey frame
+        channels = 1 if raw.ndim == 2 else raw.shape[2]
+        raise ImageReadError(
+            str(path),
+            f"a {8 * raw.dtype.itemsize}-bit image of {channels} channel(s) (a depth "
+            "PNG?), expected an 8-bit colour image",
+        )
+    image = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    assert image is not None  # read above
     return image
 
 

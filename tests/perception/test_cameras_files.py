@@ -102,3 +102,16 @@ def test_registered_camera_factory(tmp_path):
     )
     cam.start()
     assert cam.read().width == 640
+
+
+def test_a_depth_png_given_as_the_colour_image_is_refused(saved, tmp_path):
+    """The 16-bit depth PNG as the colour file: ImageReadError naming its depth, not a black frame."""
+    from perception.cameras.files import load_color
+
+    _, paths = saved
+    with pytest.raises(ImageReadError, match="16-bit image of 1 channel") as err:
+        load_color(paths["depth"])
+    assert str(paths["depth"]) in str(err.value)
+    grey = tmp_path / "grey.png"
+    cv2.imwrite(str(grey), np.full((6, 8), 128, np.uint8))
+    assert load_color(grey).shape == (6, 8, 3)  # 8-bit grey is still taken
