@@ -109,6 +109,12 @@ def check_log_prefix(
     """
     path = Path(path)
     data = _read_bytes(path)
+    if offset > 0 and not path.exists():  # gone, not short: say so
+        raise StateFileError(
+            str(path),
+            f"missing, where the checkpoint holds {records} records "
+            f"({offset} bytes): the log was deleted or moved",
+        )
     if offset > len(data):
         raise StateFileError(
             str(path),

@@ -133,9 +133,20 @@ def read_steps(run_dir: str | Path) -> list[dict[str, Any]]:
 
 def _why_no_log(run_dir: Path) -> str:
     """Why a folder has no step log: an interrupted start, or no run of ``bagbot train`` at all."""
+    from bagbot.checkpoint import load_checkpoint
     from bagbot.run_dir import CONFIG_NAME
     from bagbot.run_lock import LOCK_NAME
+    from plugins.errors import BagbotError
 
+    try:
+        taken = int(load_checkpoint(run_dir).get("log_records", 0))
+    except (BagbotError, TypeError, ValueError):
+        taken = 0
+    if taken > 0:  # steps were logged: the log went away
+        return (
+            f"missing, though the run's checkpoint holds {taken} records: the log "
+            "was deleted or moved; put it back to view or resume the run"
+        )
     if (run_dir / CONFIG_NAME).is_file():
         return (
             "missing: the run was stopped before its first step; continue it with "

@@ -127,3 +127,25 @@ def test_view_of_a_file_or_a_missing_folder_says_which(tmp_path, capsys):
     assert "(it is a file)" in capsys.readouterr().err
     assert main(["view", str(tmp_path / "missing")]) == 2
     assert "(it does not exist)" in capsys.readouterr().err
+
+
+def test_a_deleted_log_of_a_run_with_steps_is_named_in_view_and_resume(
+    tmp_path, capsys
+):
+    """steps.jsonl gone after 3 records: view and resume both say it went missing, and how many records it held."""
+    from bagbot.cli.main import main
+
+    run = tmp_path / "run"
+    argv = ["train", "--steps-per-state", "1", "--max-records", "3"]
+    assert main([*argv, "--run-dir", str(run)]) == 0
+    (run / "steps.jsonl").unlink()
+    capsys.readouterr()
+    assert main(["view", str(run)]) == 2
+    err = capsys.readouterr().err
+    assert "checkpoint holds 3 records" in err and "deleted or moved" in err
+    assert "before its first step" not in err
+    assert main(["train", "--resume", str(run)]) == 2
+    err = capsys.readouterr().err
+    assert (
+        "missing, where the checkpoint holds 3 records" in err and "0 bytes" not in err
+    )
