@@ -52,7 +52,7 @@ from bagbot.real_settings import RealSettings
 from bagbot.sim.settings import SimSettings
 from bagbot.task import TaskSettings
 from perception.settings import PerceptionSettings
-from plugins.checks import Section, check_choice, check_number, read_document
+from plugins.checks import Section, check_choice, check_number, read_document, shown
 from plugins.errors import ConfigError
 
 #: Version of the run-directory layout (config, log and checkpoint schema).
@@ -260,6 +260,11 @@ class RunConfig:
                 key="format_version",
             )
         kwargs: dict[str, Any] = {"world": data.get("world", "sim")}
+        world = kwargs["world"]
+        if not isinstance(world, str) or not world:  # named with its file here
+            raise ConfigError(
+                source, f"{shown(world)} is not a world name", key="world"
+            )
         for name, section in cls.SECTIONS:
             kwargs[name] = section.from_mapping(data.get(name, {}), source)
         return cls(**kwargs)

@@ -85,3 +85,13 @@ def test_a_run_setting_among_the_learner_params_is_refused_naming_both(key, flag
         RunConfig().replace(train={"learner_params": {key: 7}})
     assert err.value.key == f"train.learner_params.{key}"
     assert f"[train] {key}" in str(err.value) and flag in str(err.value)
+
+
+def test_a_world_that_is_no_name_is_refused_naming_the_file(tmp_path):
+    """world = 5 in a run config: ConfigError naming that file and the key world."""
+    p = tmp_path / "ag.toml"
+    p.write_text("world = 5\n", encoding="utf-8")
+    with pytest.raises(ConfigError) as err:
+        RunConfig.load(p)
+    assert err.value.key == "world" and str(p) in str(err.value)
+    assert "5 is not a world name" in str(err.value)
