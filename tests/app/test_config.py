@@ -88,7 +88,7 @@ def test_a_run_setting_among_the_learner_params_is_refused_naming_both(key, flag
 
 
 def test_a_world_that_is_no_name_is_refused_naming_the_file(tmp_path):
-    """world = 5 in a run config: ConfigError naming that file and the key world."""
+    """A run config holding world = 5: ConfigError naming that file and the key world."""
     p = tmp_path / "ag.toml"
     p.write_text("world = 5\n", encoding="utf-8")
     with pytest.raises(ConfigError) as err:
