@@ -10,6 +10,15 @@ from __future__ import annotations
 import argparse
 import math
 from collections.abc import Callable
+from typing import Any
+
+
+def _parsed(text: str, kind: type, what: str) -> Any:
+    """``kind(text)``, or argparse's error saying the text is not ``what``."""
+    try:
+        return kind(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not {what}") from None
 
 
 def count(low: int = 1, high: int | None = None) -> Callable[[str], int]:
@@ -17,12 +26,7 @@ def count(low: int = 1, high: int | None = None) -> Callable[[str], int]:
     span = f"in [{low}, {high}]" if high is not None else f">= {low}"
 
     def convert(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(
-                f"{text!r} is not an integer {span}"
-            ) from None
+        value = _parsed(text, int, f"an integer {span}")
         if value < low or (high is not None and value > high):
             raise argparse.ArgumentTypeError(f"{value} is not an integer {span}")
         return value
@@ -42,12 +46,7 @@ def number(
     )
 
     def convert(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(
-                f"{text!r} is not a number {span}"
-            ) from None
+        value = _parsed(text, float, f"a number {span}")
         below = value <= low if low_open else value < low
         if not math.isfinite(value) or below or (high is not None and value > high):
             raise argparse.ArgumentTypeError(f"{text} is not a finite number {span}")
