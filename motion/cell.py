@@ -61,7 +61,8 @@ class Cell:
             during the contact phase of GRASP / SCRATCH / CLOSE, metres.
         guard_band_rad: Distance kept from every joint position limit, radians.
         joint_velocity_scale: Fraction of the joint velocity limits the plans
-            are timed to (TOPP-RA) and checked against, in (0, 1]. The TOML
+            are timed to (TOPP-RA) and checked against, in [0.01, 1]
+            (:data:`MIN_SCALE`). The TOML
             key was ``speed_scale`` before; that key is still read, with a
             deprecation warning (:data:`RENAMED_KEYS`).
         accel_scale: Fraction of the joint acceleration limits used, in

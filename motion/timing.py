@@ -35,7 +35,7 @@ import numpy as np
 import toppra
 from numpy.typing import NDArray
 
-from motion.cell import MIN_SCALE, Cell
+from motion.cell import Cell
 from motion.errors import MotionError
 from motion.model import RobotModel
 from motion.path_profile import (
@@ -77,16 +77,19 @@ class TimingError(MotionError):
 
 
 def check_scale(name: str, value: object) -> float:
-    """``value`` as a speed or acceleration scaling in [MIN_SCALE, 1], or InvalidValueError naming ``name``.
+    """``value`` as a speed or acceleration scaling in (0, 1], or InvalidValueError naming ``name``.
+
+    Internal scalings (a contact move's share of the cell's, a re-timing's)
+    may lie below the floor a user's scale is held to (``motion.cell.MIN_SCALE``).
 
     The one check of a limit scaling: the planner's ``joint_velocity_scale`` and
     ``time_path``'s ``joint_velocity_scale`` / ``accel_scale`` go through it.
     """
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise InvalidValueError(name, value, f"a number in [{MIN_SCALE}, 1]")
+        raise InvalidValueError(name, value, "a number in (0, 1]")
     v = float(value)
-    if not math.isfinite(v) or not MIN_SCALE <= v <= 1.0:
-        raise InvalidValueError(name, value, f"a fraction in [{MIN_SCALE}, 1]")
+    if not math.isfinite(v) or not 0.0 < v <= 1.0:
+        raise InvalidValueError(name, value, "a fraction in (0, 1] (> 0)")
     return v
 
 

@@ -114,7 +114,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "--speed-scale",
         type=float,
         metavar="S",
-        help="fraction of the joint velocity limits the plan is timed to (0, 1]",
+        help="fraction of the joint velocity limits the plan is timed to, in [0.01, 1]",
     )
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.add_argument(

@@ -235,10 +235,10 @@ def test_no_stall_on_coarse_grids(robot: RobotModel, monkeypatch) -> None:
 
 
 @pytest.mark.parametrize(
-    "bad", [True, "0.5", None, 0.0, 0.001, -0.1, 1.5, float("nan"), float("inf")]
+    "bad", [True, "0.5", None, 0.0, -0.1, 1.5, float("nan"), float("inf")]
 )
 def test_check_scale_refuses_what_is_not_a_fraction(bad: object) -> None:
-    """check_scale refuses bools, strings, None, 0, under 0.01, negatives, > 1 and non-finite values by name."""
+    """check_scale refuses bools, strings, None, 0, negatives, > 1 and non-finite values by name."""
     from motion.timing import check_scale
 
     with pytest.raises(InvalidValueError) as err:
@@ -247,10 +247,10 @@ def test_check_scale_refuses_what_is_not_a_fraction(bad: object) -> None:
 
 
 def test_check_scale_takes_numbers_in_the_unit_interval() -> None:
-    """check_scale takes Python and NumPy numbers in [0.01, 1] and returns a float."""
+    """check_scale takes Python and NumPy numbers in (0, 1] and returns a float."""
     from motion.timing import check_scale
 
     assert check_scale("s", 1) == 1.0
-    assert check_scale("s", 0.01) == 0.01  # MIN_SCALE: the slowest plan taken
+    assert check_scale("s", 0.005) == 0.005  # a contact move's share of a 0.01 cell
     assert check_scale("s", np.float64(0.25)) == 0.25
     assert type(check_scale("s", np.float32(0.5))) is float
