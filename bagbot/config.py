@@ -59,11 +59,6 @@ from plugins.errors import ConfigError
 RUN_FORMAT_VERSION = 1
 
 
-#: Learner hyperparameters the run sets itself: refused in [train.learner_params]
-#: (a seed there made the learner's differ from the run's --seed, silently).
-RUN_LEVEL_PARAMS = {"seed": "seed", "steps_per_state": "steps_per_state"}
-
-
 @dataclasses.dataclass(frozen=True)
 class TrainSettings(Section):
     """Training.
@@ -106,14 +101,6 @@ class TrainSettings(Section):
         if not isinstance(self.learner_params, Mapping):
             raise ConfigError(src, "must be a table", key="train.learner_params")
         object.__setattr__(self, "learner_params", dict(self.learner_params))
-        for key, run_key in RUN_LEVEL_PARAMS.items():
-            if key in self.learner_params:  # set twice, the learner's would win
-                raise ConfigError(
-                    src,
-                    f"is the run's {run_key} (the learner gets it from there): "
-                    f"set [train] {run_key} (--{run_key.replace('_', '-')})",
-                    key=f"train.learner_params.{key}",
-                )
         check_number(src, "train.steps_per_state", self.steps_per_state, 1, 1e6, True)
         check_choice(src, "train.schedule", self.schedule, ("per-state", "episodes"))
         check_number(src, "train.episodes", self.episodes, 1, 1e6, True)

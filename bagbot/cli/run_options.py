@@ -249,6 +249,14 @@ def config_from_args(args: argparse.Namespace) -> RunConfig:
             "a flag of --schedule episodes only (this run's schedule is "
             f"{config.train.schedule!r}: --steps-per-state sets its length)",
         )
+    if "seed" in config.train.learner_params:  # the learner's would win over --seed
+        given = "seed=" in " ".join(getattr(args, "learner_param", None) or [])
+        raise ConfigError(
+            "--learner-param" if given else str(args.config),
+            "seed is the run's: set it with --seed (or [train] seed), which the "
+            "learner is built with",
+            key="train.learner_params.seed",
+        )
     return config
 
 

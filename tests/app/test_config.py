@@ -76,15 +76,28 @@ def test_format_version_is_current():
     assert RunConfig().to_dict()["format_version"] == RUN_FORMAT_VERSION
 
 
-@pytest.mark.parametrize(
-    ("key", "flag"), [("seed", "--seed"), ("steps_per_state", "--steps-per-state")]
-)
-def test_a_run_setting_among_the_learner_params_is_refused_naming_both(key, flag):
-    """[train.learner_params] seed or steps_per_state: refused, naming the run's own key and flag."""
-    with pytest.raises(ConfigError) as err:
-        RunConfig().replace(train={"learner_params": {key: 7}})
-    assert err.value.key == f"train.learner_params.{key}"
-    assert f"[train] {key}" in str(err.value) and flag in str(err.value)
+def test_a_seed_among_the_learner_params_of_a_new_run_is_refused(tmp_path, capsys):
+    """--learner-param seed=7 (or a --config's): refused naming its source, the key and --seed; no run made."""
+    from bagbot.cli.main import main
+
+    run = tmp_path / "run"
+    argv = ["train", "--steps-per-state", "1", "--run-dir", str(run)]
+    assert main([*argv, "--learner-param", "seed=7", "--seed", "3"]) == 2
+    err = capsys.readouterr().err
+    assert "--learner-param" in err and "train.learner_params.seed" in err
+    assert "--seed" in err and not run.exists()
+    cfg = tmp_path / "ls.toml"
+    cfg.write_text("[train.learner_params]\nseed = 7\n", encoding="utf-8")
+    assert main([*argv, "--config", str(cfg)]) == 2
+    assert str(cfg) in capsys.readouterr().err and not run.exists()
+    # a config object (an old run directory's, a plugin's) still takes it
+    assert RunConfig().replace(train={"learner_params": {"seed": 7}})
+
+
+def test_steps_per_state_among_the_learner_params_is_taken():
+    """A plugin without a settings class gets N only as --learner-param steps_per_state (documented)."""
+    config = RunConfig().replace(train={"learner_params": {"steps_per_state": 100}})
+    assert config.train.learner_params == {"steps_per_state": 100}
 
 
 def test_a_world_that_is_no_name_is_refused_naming_the_file(tmp_path):
