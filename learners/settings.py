@@ -15,7 +15,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, Self
 
-from plugins.checks import expect_float
+from plugins.checks import expect_float, toml_loads
 from plugins.errors import ConfigError, InvalidValueError
 
 #: The hyperparameter check, kept under the name learners written against this
@@ -70,7 +70,7 @@ class LearnerSettings:
         """Read the settings from a TOML file, optionally from one ``table``."""
         path = Path(path)
         try:
-            data: Any = tomllib.loads(path.read_text(encoding="utf-8"))
+            data: Any = toml_loads(path.read_text(encoding="utf-8"))
         except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
             raise ConfigError(str(path), str(exc)) from exc
         for part in table.split(".") if table else ():

@@ -21,6 +21,7 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
+from plugins.checks import toml_loads
 from plugins.errors import ConfigError, UnknownNameError
 
 #: The gripper the cell carries unless it says otherwise (the paper's and the authors').
@@ -128,7 +129,7 @@ def load_grippers(path: str | Path | None = None) -> dict[str, GripperGeometry]:
     """
     p = Path(path) if path is not None else _data_path()
     try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
+        data = toml_loads(p.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise ConfigError(str(p), f"cannot read gripper geometry: {exc}") from None
     return {name: _parse(name, table, str(p)) for name, table in data.items()}

@@ -31,9 +31,13 @@ def _keywords(factory: Callable[..., Any]) -> set[str] | None:
 
 
 def _required(factory: Callable[..., Any]) -> set[str]:
-    """The keyword names ``factory`` cannot do without (no default); empty when it cannot tell."""
+    """The keyword names ``factory`` cannot do without (no default); empty when it cannot tell.
+
+    The factory's own signature, not a wrapped one's: a wrapper taking
+    ``**kwargs`` may fill in what the wrapped function needs.
+    """
     try:
-        params = inspect.signature(factory).parameters.values()
+        params = inspect.signature(factory, follow_wrapped=False).parameters.values()
     except (TypeError, ValueError):
         return set()
     keyword = (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)

@@ -55,7 +55,8 @@ ARM_RGBA = "0.12 0.12 0.14 1"  # dark grey: neither bag nor label nor cube
 CUBE_SPIN_M, CUBE_ROLL_M = 0.02, 0.001
 #: Half the table box's depth, m. A box pushes a penetrating body out through
 #: its nearest face, so the box is deep: a cloth vertex that a closing pinch
-#: presses 1-2 cm into the top comes back out of the top. A 4 cm box let such
+#: presses 5-17 mm (in CLOSE+CARRY for a moment up to 238 mm) into the top
+#: comes back out of the top. A 4 cm box let such
 #: vertices through its bottom, where they hung under the table (one 22 cm
 #: down) and held the bag there (docs/physics-world.md, "The table").
 TABLE_HALF_DEPTH_M = 0.25

@@ -51,12 +51,12 @@ def load_color(path: str | Path) -> np.ndarray:
         raise ImageReadError(str(path), "not a readable image (PNG or JPG expected)")
     if raw.size == 0:
         raise ImageReadError(str(path), "the image has no pixels")
-    if raw.dtype != np.uint8:  # IMREAD_COLOR would scale a depth PNG into a grey frame
-        channels = 1 if raw.ndim == 2 else raw.shape[2]
+    channels = 1 if raw.ndim == 2 else raw.shape[2]
+    if raw.dtype != np.uint8 and channels == 1:  # a depth PNG: not a grey frame
         raise ImageReadError(
             str(path),
-            f"a {8 * raw.dtype.itemsize}-bit image of {channels} channel(s) (a depth "
-            "PNG?), expected an 8-bit colour image",
+            f"a {8 * raw.dtype.itemsize}-bit image of one channel (a depth PNG?), "
+            "expected a colour image",
         )
     image = cv2.imread(str(path), cv2.IMREAD_COLOR)
     assert image is not None  # read above

@@ -87,13 +87,18 @@ def test_defaults_are_the_frame_stem_as_the_help_says(tmp_path, capsys):
 
 
 def test_a_frame_without_labels_gives_both_shares_in_percent(tmp_path, capsys):
-    """A depth image as --colours: the cluster's share and the minimum both read as percentages."""
+    """A grey frame (the depth image in 8 bits) as --colours: the cluster's share and the minimum both read as percentages."""
+    import cv2
+
     from perception.cameras.files import save_frame
     from perception.render import render_scene as render
 
     save_frame(render(opened_scene(yaw_rad=0.2), default_camera()), tmp_path, "s")
+    depth = cv2.imread(str(tmp_path / "s_depth.png"), cv2.IMREAD_UNCHANGED)
+    # what IMREAD_COLOR made of the 16-bit depth PNG, which is now refused
+    cv2.imwrite(str(tmp_path / "s_grey.png"), (depth // 256).astype("uint8"))
     before = sorted(p.name for p in tmp_path.iterdir())
-    assert main(["calibrate", "--colours", str(tmp_path / "s_depth.png")]) == 2
+    assert main(["calibrate", "--colours", str(tmp_path / "s_grey.png")]) == 2
     line = capsys.readouterr().err.strip()
     assert re.search(
         r"cluster is '[0-9.]+% of the pixels', expected at least 0\.03%", line

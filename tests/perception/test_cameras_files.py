@@ -109,9 +109,12 @@ def test_a_depth_png_given_as_the_colour_image_is_refused(saved, tmp_path):
     from perception.cameras.files import load_color
 
     _, paths = saved
-    with pytest.raises(ImageReadError, match="16-bit image of 1 channel") as err:
+    with pytest.raises(ImageReadError, match="16-bit image of one channel") as err:
         load_color(paths["depth"])
     assert str(paths["depth"]) in str(err.value)
     grey = tmp_path / "grey.png"
     cv2.imwrite(str(grey), np.full((6, 8), 128, np.uint8))
     assert load_color(grey).shape == (6, 8, 3)  # 8-bit grey is still taken
+    colour16 = tmp_path / "c16.png"
+    cv2.imwrite(str(colour16), np.full((6, 8, 3), 40000, np.uint16))
+    assert load_color(colour16).dtype == np.uint8  # so is a 16-bit colour PNG

@@ -1,9 +1,10 @@
 """Cloth pressed into the table comes back out of its top, never through its bottom.
 
 MuJoCo pushes a body that penetrates a box out through the box's nearest
-face. A closing pinch presses cloth vertices 1-2 cm into the table's top; with
-a 4 cm table box they left through its bottom and hung under the table,
-holding the bag there (docs/physics-world.md, "The table").
+face. A closing pinch pressed cloth vertices 5-17 mm into the table's top,
+and CLOSE+CARRY for a moment up to 238 mm; with a 4 cm table box they left
+through its bottom and hung under the table, holding the bag there
+(docs/physics-world.md, "The table is deep").
 """
 
 from __future__ import annotations
@@ -27,6 +28,8 @@ from plugins.states import Primitive
 #: How deep the test presses the whole bag into the table, m: past the middle
 #: of the 4 cm box the table was (its bottom then the nearer face).
 PRESSED_M = 0.03
+#: The deepest press measured in the pair tests' tries (CLOSE+CARRY), m.
+DEEPEST_PRESS_M = 0.238
 
 
 @pytest.fixture(scope="module")
@@ -35,8 +38,8 @@ def sim() -> CellSim:
 
 
 def test_the_table_box_is_deeper_than_a_pinch_presses_cloth() -> None:
-    """The box reaches well below the deepest press measured (a vertex 15 mm down)."""
-    assert TABLE_HALF_DEPTH_M >= 0.1
+    """Half the box's depth (where its bottom becomes the nearer face) exceeds the deepest press measured, 238 mm."""
+    assert TABLE_HALF_DEPTH_M > DEEPEST_PRESS_M
 
 
 def test_a_bag_pressed_3_cm_into_the_table_rises_back_out_of_its_top(
