@@ -320,7 +320,7 @@ def close_rim(
     strict=False,
     reason="not shown by this physics: 0 of 6 tries (seeds 100-105) carried the cube on "
     "the 0.5 m deep table: four times the bag rose without it (s5), twice part of the "
-    "bag stayed on the table (s0); the same split on the 4 cm table, and closing at a "
+    "bag stayed on the table (s0); 0 of 6 on the 4 cm table too, and closing at a "
     "raised end of the top rim did no better, 0 of 6 (docs/physics-world.md)",
 )
 def test_close_carry_lifts_the_bag_with_the_cube_off_the_table(
