@@ -250,7 +250,8 @@ def config_from_args(args: argparse.Namespace) -> RunConfig:
             f"{config.train.schedule!r}: --steps-per-state sets its length)",
         )
     if "seed" in config.train.learner_params:  # the learner's would win over --seed
-        given = "seed=" in " ".join(getattr(args, "learner_param", None) or [])
+        flags = getattr(args, "learner_param", None) or []
+        given = any(parse_learner_param(t)[0] == "seed" for t in flags)
         raise ConfigError(
             "--learner-param" if given else str(args.config),
             "seed is the run's: set it with --seed (or [train] seed), which the "

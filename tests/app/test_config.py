@@ -90,6 +90,10 @@ def test_a_seed_among_the_learner_params_of_a_new_run_is_refused(tmp_path, capsy
     cfg.write_text("[train.learner_params]\nseed = 7\n", encoding="utf-8")
     assert main([*argv, "--config", str(cfg)]) == 2
     assert str(cfg) in capsys.readouterr().err and not run.exists()
+    # another parameter whose name ends in "seed" does not make the flag the source
+    assert main([*argv, "--config", str(cfg), "--learner-param", "myseed=1"]) == 2
+    err = capsys.readouterr().err
+    assert str(cfg) in err and "in --learner-param" not in err
     # a config object (an old run directory's, a plugin's) still takes it
     assert RunConfig().replace(train={"learner_params": {"seed": 7}})
 
