@@ -9,16 +9,11 @@ docs/running-on-the-robot.md).
 
 from __future__ import annotations
 
-from typing import Any
-
 from plugins.hookspecs import Register, hookimpl
+from plugins.lazy import LazyFactory
 
-
-def make_real_world(**kwargs: Any) -> Any:
-    """The real cell (imports the drivers only when called)."""
-    from bagbot.real_world import make_real_world as make
-
-    return make(**kwargs)
+#: The real cell; its module (and the drivers) load only when it is made.
+make_real_world = LazyFactory("bagbot.real_world", "make_real_world")
 
 
 @hookimpl

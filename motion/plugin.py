@@ -6,23 +6,12 @@ Pinocchio until a driver is actually created.
 
 from __future__ import annotations
 
-from typing import Any
-
 from plugins.hookspecs import Register, hookimpl
+from plugins.lazy import LazyFactory
 
-
-def _dry_run_driver(**kwargs: Any) -> Any:
-    """A :class:`motion.drivers.dry_run.DryRunDriver` (keyword arguments passed on)."""
-    from motion.drivers.dry_run import DryRunDriver
-
-    return DryRunDriver(**kwargs)
-
-
-def _dry_run_gripper(**kwargs: Any) -> Any:
-    """A :class:`motion.drivers.dry_run.SimulatedGripper`."""
-    from motion.drivers.dry_run import SimulatedGripper
-
-    return SimulatedGripper(**kwargs)
+# imported when used, their signatures seen by the registry (options checked by name)
+_dry_run_driver = LazyFactory("motion.drivers.dry_run", "DryRunDriver")
+_dry_run_gripper = LazyFactory("motion.drivers.dry_run", "SimulatedGripper")
 
 
 @hookimpl

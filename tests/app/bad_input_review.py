@@ -238,6 +238,25 @@ def interrupted_run_cases() -> list[Case]:
     ]
 
 
+def driver_option_cases() -> list[Case]:
+    """A connection flag given to the dry-run driver, which takes none (named, not a TypeError)."""
+    base = ("execute", "home", "--driver", "dry-run", "--yes")
+    return [
+        Case(
+            "driver-option",
+            "host",
+            (*base, "--host", "127.0.0.1"),
+            names=("host", "dry-run"),
+        ),
+        Case(
+            "driver-option",
+            "port",
+            (*base, "--port", "9090"),
+            names=("port", "dry-run"),
+        ),
+    ]
+
+
 def review_cases() -> list[Case]:
     """Every case of this part."""
     return [
@@ -248,4 +267,5 @@ def review_cases() -> list[Case]:
         *planner_flag_cases(),
         *placement_cases(),
         *interrupted_run_cases(),
+        *driver_option_cases(),
     ]

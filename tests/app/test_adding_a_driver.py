@@ -16,10 +16,10 @@ import pytest
 
 from bagbot.cell_config import RealCellConfig
 from bagbot.real_driver import create_gated_driver
-from bagbot.registry import BUILTIN_PLUGINS
+from bagbot.registry import BUILTIN_PLUGINS, default_plugins
 from motion.errors import PlanNotCheckedError, StartPoseMismatchError
 from motion.planner import Planner
-from plugins.errors import ConfigError
+from plugins.errors import ConfigError, PluginError
 from plugins.manager import load_plugins
 
 PAGE = Path(__file__).resolve().parents[2] / "docs" / "adding-a-driver.md"
@@ -113,3 +113,14 @@ def test_an_option_the_page_factory_does_not_take_is_refused(page_modules):
     cfg = RealCellConfig(driver={"speed": 2.0})
     with pytest.raises(ConfigError, match="speed"):
         create_gated_driver(plugins, "loopback-arm", cfg, host="127.0.0.1", port=1)
+
+
+def test_a_lazy_built_in_factory_names_an_option_it_does_not_take():
+    """The built-in dry-run driver, registered lazily: an unknown option is named with the valid ones."""
+    plugins = default_plugins()
+    with pytest.raises(PluginError) as info:
+        plugins.drivers.create("dry-run", host="127.0.0.1")
+    message = str(info.value)
+    assert "driver 'dry-run' does not take the option(s) host" in message
+    assert "start_q" in message and "TypeError" not in message
+    assert "unexpected keyword" not in message

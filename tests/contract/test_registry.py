@@ -84,3 +84,16 @@ def test_a_factory_missing_a_required_option_is_named_not_a_type_error():
     assert "camera 'files' needs the option(s) color; given: depth" in str(info.value)
     assert "__init__" not in str(info.value)
     assert reg.create("files", color="c.png").color == "c.png"
+
+
+def test_a_lazy_factory_imports_its_target_only_when_used():
+    """LazyFactory: a module that does not exist fails on the call, not on registration."""
+    from plugins.lazy import LazyFactory
+
+    reg = Registry("world")
+    reg.add("ghost", LazyFactory("no_such_module_here", "make"), provider="p")
+    assert "ghost" in reg
+    with pytest.raises(ModuleNotFoundError):
+        reg.create("ghost")
+    made = LazyFactory("fractions", "Fraction")(numerator=3, denominator=6)
+    assert str(made) == "1/2"
