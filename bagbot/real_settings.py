@@ -6,6 +6,8 @@ import dataclasses
 from collections.abc import Iterator, Mapping
 from typing import Any
 
+from bagbot.sim.settings import unknown_bag
+from perception.profiles import names_a_profile
 from plugins.checks import Section, check_number
 from plugins.errors import ConfigError
 
@@ -67,6 +69,8 @@ class RealSettings(Section, Mapping[str, Any]):
                 raise ConfigError(
                     src, f"{getattr(self, name)!r} is not a string", key=f"real.{name}"
                 )
+        if self.bag and not names_a_profile(self.bag):
+            raise ConfigError(src, unknown_bag(self.bag), key="real.bag")
         check_number(src, "real.port", self.port, 0, 65535, True)
         if self.tunnel:
             from motion.drivers.link import parse_tunnel

@@ -252,6 +252,20 @@ BAG3 = BagProfile.from_pixels("bag3", 25000, 150, 34000, 3900, 0.33, 0.26, "cott
 BUILTIN_PROFILES: dict[str, BagProfile] = {p.name: p for p in (BAG1, BAG2, BAG3)}
 
 
+def names_a_profile(name_or_path: str) -> bool:
+    """Whether ``name_or_path`` is a built-in profile's name or a profile file's path.
+
+    The rule :func:`load_profile` applies, without reading the file: settings
+    check it when they are loaded, so an unknown name is named with its key.
+    """
+    path = Path(name_or_path)
+    return (
+        name_or_path in BUILTIN_PROFILES
+        or path.suffix.lower() == ".toml"
+        or path.exists()
+    )
+
+
 def load_profile(name_or_path: str | Path) -> BagProfile:
     """A built-in profile by name ("bag1"), or one read from a TOML file.
 

@@ -9,9 +9,18 @@ from __future__ import annotations
 import dataclasses
 import math
 
+from perception.profiles import BUILTIN_PROFILES, names_a_profile
 from perception.sensing_error import D435_BASELINE_M, D435_FOCAL_PX, D435_SUBPIXEL
 from plugins.checks import Section, check_choice, check_number
 from plugins.errors import ConfigError
+
+
+def unknown_bag(bag: str) -> str:
+    """The reason a bag setting that names no profile is refused."""
+    known = ", ".join(BUILTIN_PROFILES)
+    return (
+        f"unknown bag profile {bag!r}; expected one of {known} or a profile TOML file"
+    )
 
 
 @dataclasses.dataclass(frozen=True)
@@ -80,6 +89,8 @@ class SimSettings(Section):
             raise ConfigError(
                 src, f"{self.bag!r} is not a bag profile name", key="sim.bag"
             )
+        if not names_a_profile(self.bag):
+            raise ConfigError(src, unknown_bag(self.bag), key="sim.bag")
         check_choice(src, "sim.observer", self.observer, ("perception", "oracle"))
         check_choice(src, "sim.planning", self.planning, ("full", "skip"))
         check_choice(

@@ -257,6 +257,29 @@ def driver_option_cases() -> list[Case]:
     ]
 
 
+def bag_name_cases() -> list[Case]:
+    """A bag profile that is neither built in nor a file, refused at load with its key and file."""
+    return [
+        Case(
+            "bag-name",
+            "sim",
+            (*QUICK_TRAIN, "--config", "c.toml"),
+            files={"c.toml": '[sim]\nbag = "bag7"\n'},
+            names=("sim.bag", "bag7", "c.toml", "bag1"),
+        ),
+        Case(
+            "bag-name",
+            "real",
+            (*QUICK_TRAIN, "--config", "c.toml"),
+            files={"c.toml": '[real]\nbag = "bag9"\n'},
+            names=("real.bag", "bag9", "c.toml"),
+        ),
+        Case(
+            "bag-name", "flag", (*QUICK_TRAIN, "--bag", "bag7"), names=("--bag", "bag7")
+        ),
+    ]
+
+
 def review_cases() -> list[Case]:
     """Every case of this part."""
     return [
@@ -268,4 +291,5 @@ def review_cases() -> list[Case]:
         *placement_cases(),
         *interrupted_run_cases(),
         *driver_option_cases(),
+        *bag_name_cases(),
     ]
