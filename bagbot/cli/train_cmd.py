@@ -252,8 +252,9 @@ def run(args: argparse.Namespace) -> int:
     summary["run_dir"] = str(run_dir)
     if not summary["finished"]:  # --max-records stopped it: say so, and how to go on
         print(
-            f"bagbot: stopped after {args.max_records} records (--max-records), the run "
-            f"unfinished; continue with: {resume_command(args, run_dir)}",
+            f"bagbot: stopped after {args.max_records} records (--max-records; "
+            f"{summary['records']} in the run), the run unfinished; continue with: "
+            f"{resume_command(args, run_dir)}",
             file=sys.stderr,
         )
     if args.evaluate:

@@ -53,9 +53,14 @@ def test_a_run_stopped_by_max_records_says_it_is_unfinished(tmp_path, capsys) ->
     out, err = capsys.readouterr()
     assert json.loads(out)["finished"] is False
     assert err.strip() == (
-        f"bagbot: stopped after 2 records (--max-records), the run unfinished; "
-        f"continue with: bagbot train --resume {run}"
+        f"bagbot: stopped after 2 records (--max-records; 2 in the run), the run "
+        f"unfinished; continue with: bagbot train --resume {run}"
     )
+    # a resume counts its own records, and says how many the run holds
+    assert main(["train", "--resume", str(run), "--max-records", "3", "--json"]) == 0
+    out, err = capsys.readouterr()
+    assert json.loads(out)["records"] == 5
+    assert "stopped after 3 records (--max-records; 5 in the run)" in err
     assert main(["train", "--resume", str(run), "--json"]) == 0
     out, err = capsys.readouterr()
     assert json.loads(out)["finished"] is True and "stopped after" not in err
