@@ -28,7 +28,7 @@ sys.path[:] = [p for p in sys.path if str(Path(p or ".").resolve()) != _here]
 import numpy as np  # noqa: E402
 import qpsolvers  # noqa: E402
 
-from bagbot.cli.arg_types import count  # noqa: E402
+from bagbot.cli.arg_types import count, listed, one_of  # noqa: E402
 from motion.cartesian import servo_line, servo_settings  # noqa: E402
 from motion.controller import ControllerSettings, make_controller  # noqa: E402
 from motion.model import RobotModel  # noqa: E402
@@ -282,6 +282,7 @@ def main() -> None:
     ap.add_argument("--plans", type=count(1), default=10, help="repeats per pair")
     ap.add_argument(
         "--solvers",
+        type=listed(one_of(qpsolvers.available_solvers, "qpsolvers solver here")),
         default="daqp",
         help="comma-separated qpsolvers solvers to bench as qpsolvers:<name>",
     )
@@ -296,13 +297,7 @@ def main() -> None:
     names: tuple[str, ...] = ("osqp", "placo")
     if not args.no_numpy:
         names += (f"osqp {NUMPY}", f"placo {NUMPY}")
-    wanted = [s for s in args.solvers.split(",") if s]
-    unknown = [s for s in wanted if s not in qpsolvers.available_solvers]
-    if unknown:  # refused before the minutes of ticks, not by a traceback after
-        ap.error(
-            f"--solvers: {', '.join(unknown)} not available; qpsolvers has: "
-            f"{', '.join(sorted(qpsolvers.available_solvers))}"
-        )
+    wanted = list(dict.fromkeys(args.solvers))  # checked by the flag's type
     names += tuple(f"qpsolvers:{s}" for s in wanted)
     ticks = bench_ticks(model, names, targets)
     anchor_wall, anchor_cpu = ticks.pop(PlacoAnchor.name)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import argparse
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from typing import Any
 
 
@@ -66,5 +66,19 @@ def listed(item: Callable[[str], object]) -> Callable[[str], list]:
             return [item(p) for p in parts]
         except argparse.ArgumentTypeError as exc:
             raise argparse.ArgumentTypeError(f"in {text!r}: {exc}") from None
+
+    return convert
+
+
+def one_of(names: Iterable[str], what: str) -> Callable[[str], str]:
+    """A converter that takes one of ``names`` (for the items of :func:`listed`)."""
+    known = sorted(names)
+
+    def convert(text: str) -> str:
+        if text not in known:
+            raise argparse.ArgumentTypeError(
+                f"{text!r} is not a {what}; expected one of {', '.join(known)}"
+            )
+        return text
 
     return convert

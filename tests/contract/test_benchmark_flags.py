@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from bagbot.cli.arg_types import count, listed, number
+from bagbot.cli.arg_types import count, listed, number, one_of
 
 BENCHMARKS = Path(__file__).resolve().parents[2] / "benchmarks"
 
@@ -40,6 +40,16 @@ def test_listed_converts_each_item_and_names_the_list() -> None:
     for bad in ("", ",", "10,abc", "0"):
         with pytest.raises(argparse.ArgumentTypeError):
             listed(count(1))(bad)
+
+
+def test_one_of_takes_listed_names_with_spaces_and_lists_the_valid_ones() -> None:
+    """listed(one_of(...)) reads 'daqp, osqp' (a space after the comma); an unknown name lists the choices."""
+    solvers = listed(one_of(["osqp", "daqp"], "solver"))
+    assert solvers("daqp, osqp") == ["daqp", "osqp"]
+    with pytest.raises(
+        argparse.ArgumentTypeError, match=r"'nope'.*expected one of daqp, osqp"
+    ):
+        solvers("daqp, nope")
 
 
 @pytest.mark.parametrize(
