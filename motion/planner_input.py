@@ -57,11 +57,15 @@ class PlannerInput:
         qa = self.joint_q("start_q", q)
         centres, tcp = self.checker.robot.points(qa[None, :])
         if not self.cell.in_workspace(tcp[0]):
+            # the usual start is the home pose: then the box, not the pose, is what to fix
+            home = np.allclose(qa, self.model.home_q)
             raise InvalidValueError(
-                "start_q",
+                "start_q (the home pose)" if home else "start_q",
                 [round(float(v), 4) for v in qa],
-                f"a configuration with the TCP inside the workspace box (TCP at "
-                f"{[round(float(v), 4) for v in tcp[0]]} m)",
+                f"a configuration with the TCP inside the cell's workspace box "
+                f"{list(self.cell.workspace_min_m)} .. {list(self.cell.workspace_max_m)} m "
+                f"(workspace_min_m / workspace_max_m); its TCP is at "
+                f"{[round(float(v), 4) for v in tcp[0]]} m",
             )
         bottom = (
             centres[0, :, 2] - self.checker.robot.sphere_radii - self.cell.table_z_m

@@ -280,6 +280,19 @@ def bag_name_cases() -> list[Case]:
     ]
 
 
+def workspace_cases() -> list[Case]:
+    """A cell whose workspace box leaves out the home pose's TCP: the box is named, not only start_q."""
+    return [
+        Case(
+            "workspace",
+            "below-home",
+            ("dry-run", "grasp", "--at", "0.55,0,0.02", "--cell", "c.toml"),
+            files={"c.toml": "workspace_max_m = [0.85, 0.45, 0.1]\n"},
+            names=("workspace_max_m", "home pose", "[0.85, 0.45, 0.1]"),
+        )
+    ]
+
+
 def review_cases() -> list[Case]:
     """Every case of this part."""
     return [
@@ -292,4 +305,5 @@ def review_cases() -> list[Case]:
         *interrupted_run_cases(),
         *driver_option_cases(),
         *bag_name_cases(),
+        *workspace_cases(),
     ]
