@@ -68,6 +68,23 @@ class FileValueError(InvalidValueError):
         )
 
 
+class FlagUsageError(InvalidValueError):
+    """A command-line flag that is missing, or given where it does not belong.
+
+    An InvalidValueError (a bad input, exit 2) whose message is the flag and
+    the rule it breaks, e.g. "--table cannot be given with --colours".
+
+    Attributes:
+        name: The flag.
+        value: Its value as given (None when it is missing).
+        expected: The rule, as the message states it.
+    """
+
+    def __init__(self, flag: str, rule: str, value: Any = None) -> None:
+        super().__init__(flag, value, rule)
+        Exception.__init__(self, f"{flag} {rule}")
+
+
 class UnknownNameError(BagbotError, KeyError):
     """A name was looked up in a registry that does not hold it.
 

@@ -58,7 +58,7 @@ from perception.handeye import (
     update_cell_config,
 )
 from plugins.checks import check_vector, read_document
-from plugins.errors import ConfigError, InvalidValueError
+from plugins.errors import ConfigError, FlagUsageError, InvalidValueError
 
 SAMPLES_FILE = "samples.json"
 #: Joint angles beyond a full turn are no joint angles of the iiwa (limits <= 3.06 rad).
@@ -330,22 +330,29 @@ def run(args: argparse.Namespace) -> int:
     """Collect (optionally), solve, write the cell config, report the residual."""
     if args.colours is not None:  # the colours: bagbot/cli/calibrate_colours.py
         return calibrate_colours.run(args)
-    for flag, value in (("--out", args.out), ("--overlay", args.overlay)):
-        if value is not None:  # they belong to --colours; never silently ignored
-            raise InvalidValueError(flag, value, "--colours FRAME with it")
+    for flag, dest in calibrate_colours.COLOUR_ONLY.items():
+        value = getattr(args, dest)
+        if value is not None:  # never silently ignored
+            raise FlagUsageError(flag, "goes with --colours FRAME only", value)
+    if args.table and (args.dir or args.collect):
+        flag = "--dir" if args.dir else "--collect"
+        raise FlagUsageError(
+            "--table",
+            f"cannot be given with {flag} (it measures the table plane)",
+            True,
+        )
     if not args.cell_config:  # required unless --colours
-        raise InvalidValueError(
-            "--cell-config", None, "the cell config to update (or --colours FRAME)"
+        raise FlagUsageError(
+            "--cell-config",
+            "is missing: the cell config TOML to update (or --colours FRAME)",
         )
     if args.table:  # the table plane: bagbot/cli/calibrate_table.py
         from bagbot.cli.calibrate_table import run_table
 
-        if args.dir or args.collect:
-            raise InvalidValueError("--table", True, "no --dir or --collect with it")
         return run_table(args)
     if not args.dir:
-        raise InvalidValueError(
-            "--dir", None, "a samples directory (or --table, or --colours FRAME)"
+        raise FlagUsageError(
+            "--dir", "is missing: a samples directory (or --table, or --colours FRAME)"
         )
     spec = _board(args)
     flag_number("--settle", args.settle, 0.0, 600.0, unit=" s")

@@ -18,7 +18,7 @@ from typing import Any
 
 import cv2
 
-from bagbot.cli.checks import check_output_file
+from bagbot.cli.checks import check_output_file, flag_number
 from perception.cameras.files import load_color
 from perception.colour_fit import ColourFitSettings, fit_colours, mask_overlay
 from perception.errors import ImageWriteError
@@ -26,11 +26,23 @@ from perception.handeye import dump_toml
 from perception.profiles import load_profile
 from perception.segmentation import segment
 from plugins.checks import check_table, read_document
-from plugins.errors import ConfigError, InvalidValueError
+from plugins.errors import ConfigError, FlagUsageError, InvalidValueError
 
 #: What an overlay can be written as (cv2.imwrite picks the codec by suffix).
 OVERLAY_SUFFIXES = (".png", ".jpg", ".jpeg")
 #: The other modes of ``bagbot calibrate``, refused together with --colours.
+#: The profile --colours writes when --bag is not given.
+DEFAULT_BAG = "bag1"
+
+#: The flags of the colour fit (flag: attribute), refused without --colours.
+COLOUR_ONLY = {
+    "--out": "out",
+    "--overlay": "overlay",
+    "--bag": "bag",
+    "--label-hue": "label_hue",
+    "--object-hue": "object_hue",
+}
+
 OTHER_MODES = {
     "table": "--table",
     "dir": "--dir",
@@ -48,7 +60,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         metavar="FRAME",
         help="fit the bag, label and object HSV ranges from this colour image",
     )
-    g.add_argument("--bag", default="bag1", help="bag profile (name or TOML) to write")
+    g.add_argument(
+        "--bag", help=f"bag profile (name or TOML) to write (default {DEFAULT_BAG})"
+    )
     g.add_argument(
         "--out",
         metavar="PROFILE.toml",
@@ -61,8 +75,17 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="mask overlay to write, .png or .jpg (default: FRAME without its "
         "suffix + .masks.png, e.g. shot.png -> shot.masks.png)",
     )
-    g.add_argument("--label-hue", type=float, default=45.0, help="expected label hue")
-    g.add_argument("--object-hue", type=float, default=0.0, help="expected object hue")
+    defaults = ColourFitSettings()
+    g.add_argument(
+        "--label-hue",
+        type=float,
+        help=f"expected label hue, OpenCV's 0..179 (default {defaults.label_hue:g})",
+    )
+    g.add_argument(
+        "--object-hue",
+        type=float,
+        help=f"expected object hue, OpenCV's 0..179 (default {defaults.cube_hue:g})",
+    )
 
 
 def default_outputs(frame: str) -> tuple[Path, Path]:
@@ -77,11 +100,17 @@ def check_arguments(args: argparse.Namespace) -> tuple[Path, Path]:
         raise InvalidValueError("--colours", args.colours, "a colour image file")
     for dest, flag in OTHER_MODES.items():
         if getattr(args, dest, None):
-            raise InvalidValueError(
+            raise FlagUsageError(
                 flag,
+                "cannot be given with --colours (the colour fit takes none of "
+                f"{', '.join(OTHER_MODES.values())})",
                 getattr(args, dest),
-                "none of --table, --dir, --collect, --cell-config, --host with --colours",
             )
+    for flag, value in (
+        ("--label-hue", args.label_hue),
+        ("--object-hue", args.object_hue),
+    ):
+        flag_number(flag, value, 0.0, 179.0)  # before the image is read
     out_default, overlay_default = default_outputs(args.colours)
     out = args.out if args.out is not None else str(out_default)
     overlay = args.overlay if args.overlay is not None else str(overlay_default)
@@ -107,12 +136,15 @@ def _existing(path: Path) -> dict[str, Any]:
 def run(args: argparse.Namespace) -> int:
     """Fit, write the profile and the overlay, print the ranges."""
     out, overlay_path = check_arguments(args)
-    profile = load_profile(args.bag)
+    profile = load_profile(args.bag or DEFAULT_BAG)
     color = load_color(args.colours)
     data = _existing(out)  # read (and refused if broken) before the long fit
-    fit = fit_colours(
-        color, settings=ColourFitSettings(args.label_hue, args.object_hue)
+    defaults = ColourFitSettings()
+    hues = ColourFitSettings(
+        defaults.label_hue if args.label_hue is None else args.label_hue,
+        defaults.cube_hue if args.object_hue is None else args.object_hue,
     )
+    fit = fit_colours(color, settings=hues)
     data["bag"] = profile.to_dict()
     perception = dict(data.get("perception", {}))
     perception["segmentation"] = {**perception.get("segmentation", {}), **fit.ranges()}

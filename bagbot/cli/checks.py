@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from plugins.checks import number_problem
-from plugins.errors import InvalidValueError
+from plugins.errors import FlagUsageError, InvalidValueError
 
 #: Flags (by argparse ``dest``) whose empty value means something: ``--bags ''``
 #: skips Table 5. Every other text value of every command is refused when blank.
@@ -216,11 +216,11 @@ def refuse_height_with_to(second: Any, height: Any, to: Any) -> None:
     from plugins.states import Primitive
 
     if second is Primitive.LIFT and height is not None and to is not None:
-        raise InvalidValueError(
+        raise FlagUsageError(
             "--to",
-            to,
-            "no --to beside --height: LIFT takes one of them "
+            "cannot be given with --height: LIFT takes one of them "
             "(--height H above the table, or a lift point --to X,Y,Z)",
+            to,
         )
 
 

@@ -47,7 +47,7 @@ from motion.plan import Plan
 from motion.planner import Planner
 from motion.primitive_settings import load_primitive_settings
 from motion.timing import TimingError
-from plugins.errors import InvalidValueError
+from plugins.errors import FlagUsageError, InvalidValueError
 from plugins.states import Primitive, parse_pair
 
 #: The 3D view's port when --port is not given.
@@ -297,19 +297,20 @@ def run(args: argparse.Namespace) -> int:
         # a lone LIFT goes straight up where the TCP is: a point's x, y would be ignored
         for flag, value in (("--at", args.at), ("--to", args.to)):
             if value is not None:
-                raise InvalidValueError(
+                raise FlagUsageError(
                     flag,
+                    "cannot be given with lift alone (it lifts straight up at the "
+                    "current TCP; give --height H, or grasp+lift --at X,Y,Z --height H)",
                     value,
-                    "no point for lift alone (it lifts straight up at the current "
-                    "TCP; give --height H, or grasp+lift --at X,Y,Z --height H)",
                 )
         if args.height is None:
-            raise InvalidValueError(
-                "--height", None, "a LIFT height in metres: lift alone needs --height H"
+            raise FlagUsageError(
+                "--height",
+                "is missing: lift alone needs --height H (metres above the table)",
             )
     elif args.at is None:
-        raise InvalidValueError(
-            "--at", None, f"X,Y,Z in metres: {args.primitive} needs a point"
+        raise FlagUsageError(
+            "--at", f"is missing: {args.primitive} needs a point X,Y,Z in metres"
         )
     at = parse_point(args.at, "--at")
     to = parse_point(args.to, "--to")
@@ -318,7 +319,9 @@ def run(args: argparse.Namespace) -> int:
     flag_number("--joint-velocity-scale", args.joint_velocity_scale, MIN_SCALE, 1.0)
     check_output_file("--export", args.export, (".npz",))
     if args.port is not None and not args.view:  # a port for nothing: say so
-        raise InvalidValueError("--port", args.port, "a port for --view, given with it")
+        raise FlagUsageError(
+            "--port", "goes with --view only (the view's port)", args.port
+        )
     if args.view:
         from bagbot.view.serve import check_view
 

@@ -47,7 +47,7 @@ from motion.errors import (
     UnreachableTarget,
 )
 from motion.plan import Plan, Segment
-from plugins.errors import InvalidValueError
+from plugins.errors import FlagUsageError
 from plugins.states import Primitive, parse_pair
 
 EXIT_NOTHING_MOVED = 1
@@ -166,7 +166,9 @@ def run(args: argparse.Namespace) -> int:
     if args.primitive.strip().lower() != "home":
         _, second = parse_pair(args.primitive)  # bad names fail before any connection
         if args.at is None:
-            raise InvalidValueError("--at", None, "a primary point X,Y,Z in metres")
+            raise FlagUsageError(
+                "--at", f"is missing: {args.primitive} needs a point X,Y,Z in metres"
+            )
         parse_point(args.at, "--at"), parse_point(args.to, "--to")
         refuse_height_with_to(second, args.height, args.to)
     flag_number("--height", args.height, 0.0, 2.0, low_open=True, unit=" m")

@@ -19,7 +19,7 @@ from typing import Any
 from bagbot.cli.checks import flag_int
 from bagbot.config import RunConfig
 from plugins.checks import toml_loads
-from plugins.errors import ConfigError, InvalidValueError
+from plugins.errors import ConfigError, FlagUsageError, InvalidValueError
 
 
 def add_run_options(
@@ -322,10 +322,10 @@ def refuse_real_flags(args: argparse.Namespace, world: str) -> None:
     for attr, flag in REAL_FLAGS.items():
         value = getattr(args, attr, None)
         if value is not None and value is not False:
-            raise InvalidValueError(
+            raise FlagUsageError(
                 flag,
+                f"goes with --world real only (this run's world is {world!r})",
                 value,
-                f"a flag of --world real only (this run's world is {world!r})",
             )
 
 

@@ -39,7 +39,7 @@ from bagbot.console import ask
 from bagbot.resume import open_resume
 from bagbot.run_dir import CONFIG_NAME, load_run_config
 from bagbot.run_errors import RunStoppedError
-from plugins.errors import BagbotError, ConfigError
+from plugins.errors import BagbotError, FlagUsageError
 
 #: Worlds on which the human gate is on unless ``--no-human-gate``.
 GATED_WORLDS = ("real",)
@@ -175,14 +175,15 @@ def _check_paths(args: argparse.Namespace) -> None:
     if args.resume is None:
         return
     if args.run_dir is not None:
-        raise ConfigError(
-            "command line", "give either --resume DIR or --run-dir DIR, not both"
+        raise FlagUsageError(
+            "--run-dir",
+            "cannot be given with --resume DIR (the run directory it resumes)",
         )
     given = [_flag(d) for d in RUN_FLAGS if getattr(args, d, None) is not None]
     if given:
-        raise ConfigError(
-            "command line",
-            f"{', '.join(given)} cannot be given with --resume: a resumed run keeps its "
+        raise FlagUsageError(
+            ", ".join(given),
+            "cannot be given with --resume: a resumed run keeps its "
             "saved config (only --yes, --accept-table-mismatch, --human-gate/--no-human-gate, "
             "--max-records, --evaluate and --json may be given)",
         )

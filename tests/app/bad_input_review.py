@@ -293,6 +293,47 @@ def workspace_cases() -> list[Case]:
     ]
 
 
+def flag_usage_cases() -> list[Case]:
+    """A flag where it does not belong, or one missing: the flag and the rule, checked first."""
+    cal = ("calibrate",)
+    return [
+        Case(
+            "flag-usage",
+            "hue-range",
+            (*cal, "--colours", "none.png", "--object-hue", "500"),
+            names=("--object-hue", "179"),
+        ),
+        Case(
+            "flag-usage",
+            "hue-alone",
+            (*cal, "--label-hue", "5"),
+            names=("--label-hue", "--colours"),
+        ),
+        Case(
+            "flag-usage",
+            "bag-alone",
+            (*cal, "--bag", "bag2", "--cell-config", "c.toml"),
+            names=("--bag", "--colours"),
+        ),
+        Case(
+            "flag-usage",
+            "table-dir",
+            (*cal, "--table", "--dir", "d"),
+            names=("--table", "--dir"),
+        ),
+        Case("flag-usage", "no-cell", cal, names=("--cell-config", "missing")),
+        Case(
+            "flag-usage",
+            "lift-no-height",
+            ("dry-run", "lift"),
+            names=("--height", "missing"),
+        ),
+        Case(
+            "flag-usage", "grasp-no-at", ("dry-run", "grasp"), names=("--at", "missing")
+        ),
+    ]
+
+
 def review_cases() -> list[Case]:
     """Every case of this part."""
     return [
@@ -306,4 +347,5 @@ def review_cases() -> list[Case]:
         *driver_option_cases(),
         *bag_name_cases(),
         *workspace_cases(),
+        *flag_usage_cases(),
     ]

@@ -16,6 +16,7 @@ from plugins.errors import (
     BagbotError,
     ConfigError,
     FileValueError,
+    FlagUsageError,
     InvalidValueError,
     PluginError,
     StateFileError,
@@ -26,6 +27,7 @@ EXAMPLES = [
     FileValueError(
         "c.toml [cell]", "table_z_m", float("inf"), "a finite number", "inf"
     ),
+    FlagUsageError("--table", "cannot be given with --colours", True),
     ConfigError("run.toml", "not a table", key="perception"),
     StateFileError("run/steps.jsonl", "record 3 is not JSON"),
     PluginError("world x", "broken"),
