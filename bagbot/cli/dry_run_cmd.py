@@ -35,6 +35,7 @@ from bagbot.cli.checks import (
     plot_suffixes,
     refuse_height_with_to,
 )
+from bagbot.cli.interrupts import view_exit_code
 from bagbot.cli.renamed_flags import add_renamed_flag, take_renamed_flags
 from motion.cell import MIN_SCALE
 from motion.check import PlanChecker, plan_arrays
@@ -420,9 +421,10 @@ def run(args: argparse.Namespace) -> int:
         title = plot_title(report, at, to, args.height)
         # with --json the page's URL goes to stderr, so stdout stays one document
         out = sys.stderr if args.json else sys.stdout
-        serve_until_stopped(
+        stopped_by = serve_until_stopped(
             lambda server: plan_view(server, planner, plan, title),
             args.port,
             lambda line: print(line, file=out, flush=True),
         )
+        return view_exit_code(stopped_by)
     return 0

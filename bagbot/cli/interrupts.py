@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import signal
+import sys
 import threading
 from collections.abc import Iterator
 from types import FrameType
@@ -52,3 +53,15 @@ def stopped_how(exc: KeyboardInterrupt) -> tuple[str, int]:
     if isinstance(exc, Terminated):
         return "terminated", EXIT_TERMINATED
     return "interrupted", EXIT_INTERRUPTED
+
+
+def view_exit_code(stopped_by: KeyboardInterrupt | None, code: int = 0) -> int:
+    """The exit code of a command whose view server was stopped by ``stopped_by``.
+
+    Ctrl+C and the page's Stop button are the documented ways to end a view:
+    ``code``. A SIGTERM is reported as one (143), as every command reports it.
+    """
+    if isinstance(stopped_by, Terminated):
+        print("bagbot: terminated", file=sys.stderr)
+        return EXIT_TERMINATED
+    return code

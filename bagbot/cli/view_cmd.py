@@ -18,6 +18,7 @@ import argparse
 from collections.abc import Callable
 from typing import Any
 
+from bagbot.cli.interrupts import view_exit_code
 from bagbot.view.serve import check_view, serve_until_stopped
 from bagbot.view.viewer import first_index, read_steps, run_view
 
@@ -60,5 +61,7 @@ def prepare(args: argparse.Namespace) -> Callable[[Any], Callable[[], None]]:
 
 def run(args: argparse.Namespace) -> int:
     """Check everything, then serve until stopped."""
-    serve_until_stopped(prepare(args), args.port, lambda line: print(line, flush=True))
-    return 0
+    stopped_by = serve_until_stopped(
+        prepare(args), args.port, lambda line: print(line, flush=True)
+    )
+    return view_exit_code(stopped_by)

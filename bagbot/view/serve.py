@@ -58,12 +58,15 @@ def serve_until_stopped(
     build: Callable[[Any], Callable[[], None] | None],
     port: int,
     announce: Callable[[str], None],
-) -> None:
+) -> KeyboardInterrupt | None:
     """Start the server, ``build(server)`` the scene, ``announce`` the URL, wait for Ctrl+C or Stop.
 
     ``build`` may return a clean-up callable (a play-back thread to stop);
-    ``announce`` gets one line of text (the CLI prints it).
+    ``announce`` gets one line of text (the CLI prints it). Returns the
+    interrupt that stopped the server (None: the page's Stop button), so the
+    caller can tell Ctrl+C, the documented way out, from a signal.
     """
+    stopped_by: KeyboardInterrupt | None = None
     server = open_view_server(port)
     stop = threading.Event()
     try:
@@ -71,14 +74,15 @@ def serve_until_stopped(
         button.on_click(lambda _: stop.set())
         cleanup = build(server)
         url = f"http://{HOST}:{server.get_port()}"
-        announce(f"view: {url}  (Ctrl+C or the page's 'Stop the server' ends it)")
-        try:
+        try:  # from the URL on: a signal may come as soon as it is printed
+            announce(f"view: {url}  (Ctrl+C or the page's 'Stop the server' ends it)")
             while not stop.wait(0.2):
                 pass
-        except KeyboardInterrupt:
-            pass
+        except KeyboardInterrupt as exc:
+            stopped_by = exc
         if cleanup is not None:
             cleanup()
     finally:
         server.stop()
     announce("view: stopped")
+    return stopped_by
