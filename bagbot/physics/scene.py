@@ -34,6 +34,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from bagbot.physics.bag import BagMesh
 from bagbot.physics.settings import PhysicsSettings
@@ -60,6 +61,16 @@ CUBE_SPIN_M, CUBE_ROLL_M = 0.02, 0.001
 #: vertices through its bottom, where they hung under the table (one 22 cm
 #: down) and held the bag there (docs/physics-world.md, "The table").
 TABLE_HALF_DEPTH_M = 0.25
+#: The table box's centre (x, y) in the base frame and its half extent in x and y, m.
+TABLE_CENTRE_XY_M = (0.45, 0.0)
+TABLE_HALF_SIZE_M = 0.9
+
+
+def over_table(xy_m: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """Which of the (N, 2) points (base frame, m) lie over the table box's top face."""
+    d = np.abs(np.asarray(xy_m, dtype=float) - np.asarray(TABLE_CENTRE_XY_M))
+    return np.all(d <= TABLE_HALF_SIZE_M, axis=1)
+
 
 #: Collision bits (MuJoCo collides a pair when contype & conaffinity match either way).
 WORLD_BIT, ROBOT_BIT, CLOTH_BIT, TABLE_BIT, VERTEX_BIT = "1", "2", "4", "8", "16"
@@ -302,8 +313,8 @@ def build_xml(
         "geom",
         name="table",
         type="box",
-        size=_fmt((0.9, 0.9, TABLE_HALF_DEPTH_M)),
-        pos=_fmt((0.45, 0.0, t - TABLE_HALF_DEPTH_M)),
+        size=_fmt((TABLE_HALF_SIZE_M, TABLE_HALF_SIZE_M, TABLE_HALF_DEPTH_M)),
+        pos=_fmt((*TABLE_CENTRE_XY_M, t - TABLE_HALF_DEPTH_M)),
         rgba=TABLE_RGBA,
         # with vertex spheres the table stops meeting the flex's triangles
         contype=TABLE_BIT if settings.vertex_table_contact else WORLD_BIT,

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import json
 import logging
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -34,6 +35,7 @@ from bagbot.physics.bag import folded_offsets
 from bagbot.physics.bag_size import sized_for_bag
 from bagbot.physics.camera import PhysicsCamera
 from bagbot.physics.driver import PhysicsDriver
+from bagbot.physics.scene import over_table
 from bagbot.physics.settings import PhysicsSettings, check_driver_period
 from bagbot.physics.setups import (
     MadeSetUp,
@@ -76,9 +78,10 @@ class PhysicsOutcome:
     welded_vertices: list[int] = field(default_factory=list)
     cube_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
     bag_top_z_m: float = 0.0
-    #: The lowest cloth vertex's centre after the plan and its settling, m:
-    #: a cloth radius below the table's top, cloth was left inside the table
-    #: (a physics fault, logged as a warning)
+    #: The lowest centre of a cloth vertex over the table's top face after the
+    #: plan and its settling, m (NaN, null in JSON, with none over it): a cloth
+    #: radius below the top, cloth was left inside the table (a physics fault,
+    #: logged as a warning). Cloth hanging past the table's edge is not counted.
     bag_bottom_z_m: float = 0.0
 
     def to_dict(self) -> dict[str, Any]:
@@ -355,7 +358,7 @@ class PhysicsWorld:
         )
         # resting cloth sinks a few mm into its soft contact; a whole vertex
         # sphere inside the table is cloth the table let in (a physics fault)
-        if (
+        if (  # NaN (no cloth over the table) compares False
             self.last_outcome.bag_bottom_z_m
             < self.table_z_m - self.settings.cloth_radius_m
         ):
@@ -373,7 +376,9 @@ class PhysicsWorld:
     ) -> PhysicsOutcome:
         """What the physics made of ``plan`` (tracking None: it did not finish)."""
         tracked = self.driver.last_tracking_rad
-        bag_z = self.sim.bag_positions()[:, 2]
+        bag = self.sim.bag_positions()
+        bag_z = bag[:, 2]
+        on_table = bag_z[over_table(bag[:, :2])]
         return PhysicsOutcome(
             primitive=plan.primary.value,
             message=message,
@@ -386,7 +391,7 @@ class PhysicsWorld:
             welded_vertices=self.driver.gripper.weld.history[history:],
             cube_m=tuple(float(v) for v in self.sim.cube_position()),  # type: ignore[arg-type]
             bag_top_z_m=float(bag_z.max()),
-            bag_bottom_z_m=float(bag_z.min()),
+            bag_bottom_z_m=float(on_table.min()) if on_table.size else math.nan,
         )
 
     def truth(self) -> Truth:

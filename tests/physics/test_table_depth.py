@@ -17,7 +17,12 @@ import pytest
 
 pytest.importorskip("mujoco", reason="the [physics] extra (mujoco) is not installed")
 
-from bagbot.physics.scene import TABLE_HALF_DEPTH_M
+from bagbot.physics.scene import (
+    TABLE_CENTRE_XY_M,
+    TABLE_HALF_DEPTH_M,
+    TABLE_HALF_SIZE_M,
+    over_table,
+)
 from bagbot.physics.sim import CellSim
 from bagbot.physics.world import PhysicsWorld
 from motion.cell import Cell
@@ -92,3 +97,35 @@ def test_cloth_left_inside_the_table_is_reported_and_logged(caplog) -> None:
     assert world.last_outcome is not None
     assert world.last_outcome.bag_bottom_z_m > top - world.settings.cloth_radius_m
     assert not any("inside the table" in r.getMessage() for r in caplog.records)
+
+
+def test_cloth_hanging_past_the_table_edge_is_not_called_inside_it(caplog) -> None:
+    """Vertices below the top but beyond the box's footprint: not counted, no warning; none over it gives null."""
+    world = PhysicsWorld(seed=0)
+    sim = world.sim
+    sim.set_bag_offsets(np.zeros((len(sim.bag_bodies), 3)))
+    rest = sim.bag_positions()
+    edge_x = TABLE_CENTRE_XY_M[0] + TABLE_HALF_SIZE_M
+    # the bag's far half moved past the table's +x edge and 10 cm down
+    far = rest[:, 0] > np.median(rest[:, 0])
+    hang = np.zeros_like(rest)
+    hang[far, 0] = edge_x + 0.05 - rest[far, 0].min()
+    hang[far, 2] = -0.10
+    assert not over_table((rest + hang)[far, :2]).any()
+    assert over_table((rest + hang)[~far, :2]).all()
+    result = ExecutionResult(success=True, t=np.zeros(0), q=np.zeros((0, 7)))
+    world.driver.execute = lambda plan: result  # type: ignore[method-assign]
+    world.driver.hold = lambda s: sim.set_bag_offsets(hang)  # type: ignore[method-assign]
+    plan = SimpleNamespace(primary=Primitive.GRASP)
+    with caplog.at_level(logging.WARNING, logger="bagbot.physics.world"):
+        world.execute(plan)  # type: ignore[arg-type]
+    outcome = world.last_outcome
+    assert outcome is not None
+    assert outcome.bag_bottom_z_m == pytest.approx(rest[~far, 2].min(), abs=1e-6)
+    assert not any("inside the table" in r.getMessage() for r in caplog.records)
+    gone = np.zeros_like(rest)
+    gone[:, 0] = edge_x + 0.05 - rest[:, 0].min()  # the whole bag past the edge
+    world.driver.hold = lambda s: sim.set_bag_offsets(gone)  # type: ignore[method-assign]
+    world.execute(plan)  # type: ignore[arg-type]
+    assert world.last_outcome is not None
+    assert world.last_outcome.to_dict()["bag_bottom_z_m"] is None
