@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import os
 import shutil
-import socket
 import subprocess
 import sys
 import tempfile
@@ -22,6 +21,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))
+from view_process import free_port, serve
 
 CHROMIUM = "/usr/bin/chromium"
 DRIVER = "/usr/bin/chromedriver"
@@ -49,12 +51,6 @@ pytest.importorskip("viser", reason="the [view] extra (viser) is not installed")
 webdriver = pytest.importorskip(
     "selenium.webdriver", reason="selenium (the [dev] extra) is not installed"
 )
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 @pytest.fixture(scope="module")
@@ -126,28 +122,6 @@ def _shot(driver: object, url: str, name: str, settle_s: float = 3.0) -> bytes:
     return png
 
 
-def _serve(argv: list[str], cwd: Path) -> tuple[subprocess.Popen, str]:
-    """Start ``bagbot ARGV`` and wait for the page's URL line."""
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "bagbot.cli.main", *argv],
-        cwd=cwd,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-    )
-    deadline = time.monotonic() + 240.0
-    seen = []
-    while time.monotonic() < deadline:
-        line = proc.stdout.readline()
-        if not line:
-            break
-        seen.append(line)
-        if line.startswith("view: http://127.0.0.1:"):
-            return proc, line.split()[1]
-    proc.kill()
-    raise AssertionError("no URL printed: " + "".join(seen[-20:]))
-
-
 def _stop(proc: subprocess.Popen) -> None:
     proc.send_signal(2)  # SIGINT, as Ctrl+C
     try:
@@ -165,7 +139,7 @@ def empty_scene(browser) -> bytes:
     from bagbot.view.viewer import _camera
     from motion.cell import load_cell
 
-    server = open_view_server(_free_port())
+    server = open_view_server(free_port())
     try:
         _camera(server)
         draw_cell(server, load_cell())
@@ -177,7 +151,7 @@ def empty_scene(browser) -> bytes:
 def test_dry_run_view_draws_the_arm(browser, empty_scene, tmp_path):
     """`bagbot dry-run grasp+lift --view`: the page shows the arm the empty scene lacks."""
     argv = ["dry-run", "grasp+lift", "--at", "0.55,0.0,0.02", "--height", "0.1"]
-    proc, url = _serve([*argv, "--view", "--port", str(_free_port())], tmp_path)
+    proc, url, _ = serve([*argv, "--view", "--port", str(free_port())], tmp_path)
     try:
         page = _shot(browser, url, "dry_run_view")
     finally:
@@ -197,8 +171,8 @@ def test_run_view_draws_a_training_step(browser, empty_scene, tmp_path):
         capture_output=True,
         timeout=600,
     )
-    proc, url = _serve(
-        ["view", str(run), "--step", "2", "--port", str(_free_port())], tmp_path
+    proc, url, _ = serve(
+        ["view", str(run), "--step", "2", "--port", str(free_port())], tmp_path
     )
     try:
         page = _shot(browser, url, "run_view")

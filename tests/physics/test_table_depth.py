@@ -24,7 +24,7 @@ from bagbot.physics.scene import (
     over_table,
 )
 from bagbot.physics.sim import CellSim
-from bagbot.physics.world import PhysicsWorld
+from bagbot.physics.world import PhysicsOutcome, PhysicsWorld
 from motion.cell import Cell
 from motion.drivers.base import ExecutionResult
 from perception.geometry import default_camera
@@ -63,25 +63,32 @@ def test_a_bag_pressed_3_cm_into_the_table_rises_back_out_of_its_top(
     assert z.min() > top, f"lowest vertex {z.min():.3f} m against the top at {top} m"
 
 
+def lying_world() -> tuple[PhysicsWorld, np.ndarray]:
+    """A world whose bag lies in its rest shape, and that shape's vertices (N, 3), m."""
+    world = PhysicsWorld(seed=0)
+    world.sim.set_bag_offsets(np.zeros((len(world.sim.bag_bodies), 3)))
+    return world, world.sim.bag_positions()
+
+
+def execute_leaving(world: PhysicsWorld, offsets: np.ndarray) -> PhysicsOutcome:
+    """A GRASP whose execution is stood in for: its settling leaves the bag at ``offsets``."""
+    result = ExecutionResult(success=True, t=np.zeros(0), q=np.zeros((0, 7)))
+    world.driver.execute = lambda plan: result  # type: ignore[method-assign]
+    world.driver.hold = lambda s: world.sim.set_bag_offsets(offsets)  # type: ignore[method-assign]
+    world.execute(SimpleNamespace(primary=Primitive.GRASP))  # type: ignore[arg-type]
+    assert world.last_outcome is not None
+    return world.last_outcome
+
+
 def test_cloth_left_inside_the_table_is_reported_and_logged(caplog) -> None:
     """An execution that leaves cloth inside the table: the outcome's bag_bottom_z_m says so, and a warning."""
-    world = PhysicsWorld(seed=0)
-    sim = world.sim
+    world, rest = lying_world()
     top = world.table_z_m
-    sim.set_bag_offsets(np.zeros((len(sim.bag_bodies), 3)))  # its rest shape
-    rest = sim.bag_positions()
+    # as the 4 cm table box let a pinch do: the bag 3 cm inside the table
     inside = np.zeros_like(rest)
     inside[:, 2] = top - PRESSED_M - rest[:, 2].min()
-    result = ExecutionResult(success=True, t=np.zeros(0), q=np.zeros((0, 7)))
-    # the plan's execution stood in for: the settling after it leaves the bag
-    # inside the table, as the 4 cm table box let a pinch do
-    world.driver.execute = lambda plan: result  # type: ignore[method-assign]
-    world.driver.hold = lambda s: sim.set_bag_offsets(inside)  # type: ignore[method-assign]
-    plan = SimpleNamespace(primary=Primitive.GRASP)
     with caplog.at_level(logging.WARNING, logger="bagbot.physics.world"):
-        world.execute(plan)  # type: ignore[arg-type]
-    outcome = world.last_outcome
-    assert outcome is not None
+        outcome = execute_leaving(world, inside)
     assert outcome.to_dict()["bag_bottom_z_m"] == pytest.approx(
         top - PRESSED_M, abs=1e-4
     )
@@ -90,21 +97,15 @@ def test_cloth_left_inside_the_table_is_reported_and_logged(caplog) -> None:
         for r in caplog.records
     )
     caplog.clear()
-    world.driver.hold = lambda s: None  # type: ignore[method-assign]
-    sim.set_bag_offsets(np.zeros_like(rest))  # lying on the table
     with caplog.at_level(logging.WARNING, logger="bagbot.physics.world"):
-        world.execute(plan)  # type: ignore[arg-type]
-    assert world.last_outcome is not None
-    assert world.last_outcome.bag_bottom_z_m > top - world.settings.cloth_radius_m
+        outcome = execute_leaving(world, np.zeros_like(rest))  # lying on the table
+    assert outcome.bag_bottom_z_m > top - world.settings.cloth_radius_m
     assert not any("inside the table" in r.getMessage() for r in caplog.records)
 
 
 def test_cloth_hanging_past_the_table_edge_is_not_called_inside_it(caplog) -> None:
     """Vertices below the top but beyond the box's footprint: not counted, no warning; none over it gives null."""
-    world = PhysicsWorld(seed=0)
-    sim = world.sim
-    sim.set_bag_offsets(np.zeros((len(sim.bag_bodies), 3)))
-    rest = sim.bag_positions()
+    world, rest = lying_world()
     edge_x = TABLE_CENTRE_XY_M[0] + TABLE_HALF_SIZE_M
     # the bag's far half moved past the table's +x edge and 10 cm down
     far = rest[:, 0] > np.median(rest[:, 0])
@@ -113,19 +114,10 @@ def test_cloth_hanging_past_the_table_edge_is_not_called_inside_it(caplog) -> No
     hang[far, 2] = -0.10
     assert not over_table((rest + hang)[far, :2]).any()
     assert over_table((rest + hang)[~far, :2]).all()
-    result = ExecutionResult(success=True, t=np.zeros(0), q=np.zeros((0, 7)))
-    world.driver.execute = lambda plan: result  # type: ignore[method-assign]
-    world.driver.hold = lambda s: sim.set_bag_offsets(hang)  # type: ignore[method-assign]
-    plan = SimpleNamespace(primary=Primitive.GRASP)
     with caplog.at_level(logging.WARNING, logger="bagbot.physics.world"):
-        world.execute(plan)  # type: ignore[arg-type]
-    outcome = world.last_outcome
-    assert outcome is not None
+        outcome = execute_leaving(world, hang)
     assert outcome.bag_bottom_z_m == pytest.approx(rest[~far, 2].min(), abs=1e-6)
     assert not any("inside the table" in r.getMessage() for r in caplog.records)
     gone = np.zeros_like(rest)
     gone[:, 0] = edge_x + 0.05 - rest[:, 0].min()  # the whole bag past the edge
-    world.driver.hold = lambda s: sim.set_bag_offsets(gone)  # type: ignore[method-assign]
-    world.execute(plan)  # type: ignore[arg-type]
-    assert world.last_outcome is not None
-    assert world.last_outcome.to_dict()["bag_bottom_z_m"] is None
+    assert execute_leaving(world, gone).to_dict()["bag_bottom_z_m"] is None
