@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import os
 import tempfile
 import time
@@ -32,6 +33,8 @@ from bagbot.run_errors import RunDirError
 from bagbot.run_lock import LOCK_NAME, RunLock, lock_holder
 from plugins.checks import json_loads, shown, toml_loads
 from plugins.errors import ConfigError, StateFileError
+
+log = logging.getLogger(__name__)
 
 CONFIG_NAME = "config.toml"
 META_NAME = "meta.json"
@@ -230,14 +233,26 @@ def _check_unchanged(path: Path, raw: bytes, data: dict, meta: dict) -> None:
             "which holds no table to name the keys by): restore it, or start a new run",
         )
     old, now = _flat(before), _flat(data)
-    changed = [
-        f"{key} {shown(old[key]) if key in old else '(unset)'} -> "
-        f"{shown(now[key]) if key in now else '(unset)'}"
+    keys = [
+        key
         for key in sorted(set(old) | set(now))
         if old.get(key, _MISSING) != now.get(key, _MISSING)
     ]
+    changed = [
+        f"{key} {shown(old[key]) if key in old else '(unset)'} -> "
+        f"{shown(now[key]) if key in now else '(unset)'}"
+        for key in keys
+    ]
     if not changed:
         return  # comments or layout only: the run's config is the same
+    if all(key in LINK_KEYS for key in keys):
+        # where the robot is reached changes nothing the records were made with
+        log.warning(
+            "%s: the robot's address changed since the run started (%s); taken",
+            path,
+            "; ".join(changed),
+        )
+        return
     raise StateFileError(
         str(path),
         f"changed since the run started ({'; '.join(changed)}); its records were made with the "
@@ -246,6 +261,18 @@ def _check_unchanged(path: Path, raw: bytes, data: dict, meta: dict) -> None:
 
 
 _MISSING = object()
+
+#: The run config's keys that say where the robot is reached, and how securely
+#: (not whether: ``real.insecure`` is not one of them). A hand edit of these
+#: alone is taken at a resume: a robot PC's new address changes nothing the
+#: records were made with.
+LINK_KEYS = (
+    "real.host",
+    "real.port",
+    "real.gripper_port",
+    "real.tunnel",
+    "real.ca_file",
+)
 
 
 def load_run_config(run_dir: str | Path, unfinished_ok: bool = False) -> RunConfig:

@@ -341,6 +341,49 @@ def test_a_hand_edited_run_config_is_refused_by_name(capsys, stopped, old, new, 
     assert snapshot(stopped) == before
 
 
+def test_a_new_robot_address_in_the_run_config_is_taken_and_logged(
+    capsys, caplog, stopped
+):
+    """Only the link keys edited (real.host, real.port): the resume goes on and a warning names them."""
+    path = stopped / "config.toml"
+    text = path.read_text()
+    path.write_text(
+        text.replace('host = ""', 'host = "robot-pc.local"').replace(
+            "port = 0", "port = 9091"
+        )
+    )
+    with caplog.at_level("WARNING", logger="bagbot.run_dir"):
+        assert main(["train", "--resume", str(stopped)]) == 0
+    warned = [r.getMessage() for r in caplog.records if r.name == "bagbot.run_dir"]
+    assert any(
+        "robot's address changed" in m
+        and 'real.host "" -> "robot-pc.local"' in m
+        and "real.port 0 -> 9091" in m
+        for m in warned
+    ), warned
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "named"),
+    [
+        ("insecure = false", "insecure = true", "real.insecure false -> true"),
+        ('bag = ""', 'bag = "bag2"', 'real.bag "" -> "bag2"'),
+    ],
+)
+def test_a_link_edit_beside_another_key_is_refused(capsys, stopped, old, new, named):
+    """real.host edited with a key that is not where the robot is reached (insecure too): refused, both named."""
+    path = stopped / "config.toml"
+    text = path.read_text().replace('host = ""', 'host = "robot-pc.local"')
+    path.write_text(text.replace(old, new))
+    line = refused(
+        capsys,
+        ["train", "--resume", str(stopped)],
+        "changed since the run started",
+        named,
+    )
+    assert "real.host" in line
+
+
 def test_a_comment_added_to_the_run_config_is_taken(capsys, stopped):
     """Only the values count: a comment in config.toml resumes as before."""
     path = stopped / "config.toml"
