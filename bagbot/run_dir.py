@@ -247,11 +247,14 @@ def _check_unchanged(path: Path, raw: bytes, data: dict, meta: dict) -> None:
         return  # comments or layout only: the run's config is the same
     if all(key in LINK_KEYS for key in keys):
         # where the robot is reached changes nothing the records were made with
-        log.warning(
-            "%s: the robot's address changed since the run started (%s); taken",
-            path,
-            "; ".join(changed),
-        )
+        note = (str(path), tuple(changed))
+        if note not in _LINK_EDITS_LOGGED:  # a resume reads the config more than once
+            _LINK_EDITS_LOGGED.add(note)
+            log.warning(
+                "%s: the robot's address changed since the run started (%s); taken",
+                path,
+                "; ".join(changed),
+            )
         return
     raise StateFileError(
         str(path),
@@ -261,6 +264,7 @@ def _check_unchanged(path: Path, raw: bytes, data: dict, meta: dict) -> None:
 
 
 _MISSING = object()
+_LINK_EDITS_LOGGED: set[tuple[str, tuple[str, ...]]] = set()
 
 #: The run config's keys that say where the robot is reached, and how securely
 #: (not whether: ``real.insecure`` is not one of them). A hand edit of these

@@ -355,12 +355,10 @@ def test_a_new_robot_address_in_the_run_config_is_taken_and_logged(
     with caplog.at_level("WARNING", logger="bagbot.run_dir"):
         assert main(["train", "--resume", str(stopped)]) == 0
     warned = [r.getMessage() for r in caplog.records if r.name == "bagbot.run_dir"]
-    assert any(
-        "robot's address changed" in m
-        and 'real.host "" -> "robot-pc.local"' in m
-        and "real.port 0 -> 9091" in m
-        for m in warned
-    ), warned
+    assert len(warned) == 1, warned  # once, though the resume reads the config again
+    assert "robot's address changed" in warned[0]
+    assert 'real.host "" -> "robot-pc.local"' in warned[0]
+    assert "real.port 0 -> 9091" in warned[0]
 
 
 @pytest.mark.parametrize(
