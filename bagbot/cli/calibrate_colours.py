@@ -30,7 +30,6 @@ from plugins.errors import ConfigError, FlagUsageError, InvalidValueError
 
 #: What an overlay can be written as (cv2.imwrite picks the codec by suffix).
 OVERLAY_SUFFIXES = (".png", ".jpg", ".jpeg")
-#: The other modes of ``bagbot calibrate``, refused together with --colours.
 #: The profile --colours writes when --bag is not given.
 DEFAULT_BAG = "bag1"
 
@@ -43,6 +42,7 @@ COLOUR_ONLY = {
     "--object-hue": "object_hue",
 }
 
+#: The other modes of ``bagbot calibrate``, refused together with --colours.
 OTHER_MODES = {
     "table": "--table",
     "dir": "--dir",
