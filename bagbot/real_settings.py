@@ -7,9 +7,12 @@ from collections.abc import Iterator, Mapping
 from typing import Any
 
 from bagbot.sim.settings import unknown_bag
-from perception.profiles import names_a_profile
-from plugins.checks import Section, check_number
+from perception.profiles import BUILTIN_PROFILES, names_a_profile
+from plugins.checks import Section, check_number, kept_absolute
 from plugins.errors import ConfigError
+
+#: The options of the "files" camera that name files, kept absolute.
+FILES_CAMERA_PATHS = ("color", "depth", "intrinsics")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -85,7 +88,17 @@ class RealSettings(Section, Mapping[str, Any]):
                 )
         if not isinstance(self.camera_options, Mapping):
             raise ConfigError(src, "must be a table", key="real.camera_options")
-        object.__setattr__(self, "camera_options", dict(self.camera_options))
+        options = dict(self.camera_options)
+        if self.camera == "files":  # its image and intrinsics paths (globs too)
+            for key in FILES_CAMERA_PATHS:
+                if isinstance(options.get(key), str):
+                    options[key] = kept_absolute(options[key])
+        object.__setattr__(self, "camera_options", options)
+        # the files a run starts with are the ones its resume reads, from any folder
+        for name in ("cell_config", "ca_file"):
+            object.__setattr__(self, name, kept_absolute(getattr(self, name)))
+        if self.bag not in BUILTIN_PROFILES:
+            object.__setattr__(self, "bag", kept_absolute(self.bag))
 
     def _options(self) -> dict[str, Any]:
         """The options that are set, as the factory's keywords."""

@@ -17,6 +17,7 @@ import json
 import logging
 import math
 import numbers
+import stat
 import tomllib
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -170,12 +171,44 @@ def _a(what: str) -> str:
     return f"{'an' if what[:1].lower() in 'aeiou' else 'a'} {what}"
 
 
+#: The largest settings document read, bytes (a config is a few kB; /dev/zero is endless).
+MAX_DOCUMENT_BYTES = 64 * 1024 * 1024
+
+
+def kept_absolute(path: str) -> str:
+    """``path`` made absolute against the current folder ("" stays "").
+
+    Settings that name a file keep it so: a run directory records the file
+    the run started with, and a resume or evaluate from another folder reads
+    that file, not one of the same relative name there.
+    """
+    return str(Path(path).expanduser().absolute()) if path else path
+
+
 def read_text(path: str | Path, what: str = "file") -> str:
-    """The UTF-8 text of ``path``; every failure is a ConfigError naming the file."""
+    """The UTF-8 text of ``path``; every failure is a ConfigError naming the file.
+
+    Only a regular file of at most :data:`MAX_DOCUMENT_BYTES` is read: a FIFO
+    would block, and a device such as /dev/zero never ends.
+    """
     p = Path(path)
     if str(path) == "":
         raise ConfigError(what, "the path is empty: give a file name")
     try:
+        info = p.stat()
+        if stat.S_ISDIR(info.st_mode):
+            raise IsADirectoryError(str(p))
+        if not stat.S_ISREG(info.st_mode):
+            raise ConfigError(
+                str(p),
+                f"is not a regular file (a FIFO or a device), expected {_a(what)}",
+            )
+        if info.st_size > MAX_DOCUMENT_BYTES:
+            raise ConfigError(
+                str(p),
+                f"{info.st_size} bytes is too large for {_a(what)} "
+                f"(at most {MAX_DOCUMENT_BYTES})",
+            )
         data = p.read_bytes()
     except FileNotFoundError:
         raise ConfigError(str(p), f"cannot read: {what} not found") from None

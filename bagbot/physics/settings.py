@@ -12,10 +12,16 @@ from __future__ import annotations
 import dataclasses
 import numbers
 from collections.abc import Mapping
-from pathlib import Path
 from typing import Any
 
-from plugins.checks import Section, check_choice, check_number, number_problem, shown
+from plugins.checks import (
+    Section,
+    check_choice,
+    check_number,
+    kept_absolute,
+    number_problem,
+    shown,
+)
 from plugins.errors import ConfigError
 
 #: Range of every number: (low, high, integer). The one place they are decided.
@@ -230,8 +236,7 @@ class PhysicsSettings(Section):
         if self.cell_config:
             # read from the folder the run starts in and kept absolute, so a
             # resume or evaluate from another folder reads the same file
-            absolute = str(Path(self.cell_config).expanduser().absolute())
-            object.__setattr__(self, "cell_config", absolute)
+            object.__setattr__(self, "cell_config", kept_absolute(self.cell_config))
         for name, (low, high, integer) in BOUNDS.items():
             value = getattr(self, name)
             if name in PROFILE_SIZES:

@@ -11,7 +11,7 @@ import math
 
 from perception.profiles import BUILTIN_PROFILES, names_a_profile
 from perception.sensing_error import D435_BASELINE_M, D435_FOCAL_PX, D435_SUBPIXEL
-from plugins.checks import Section, check_choice, check_number
+from plugins.checks import Section, check_choice, check_number, kept_absolute
 from plugins.errors import ConfigError
 
 
@@ -91,6 +91,8 @@ class SimSettings(Section):
             )
         if not names_a_profile(self.bag):
             raise ConfigError(src, unknown_bag(self.bag), key="sim.bag")
+        if self.bag not in BUILTIN_PROFILES:  # a profile file: the same from any folder
+            object.__setattr__(self, "bag", kept_absolute(self.bag))
         check_choice(src, "sim.observer", self.observer, ("perception", "oracle"))
         check_choice(src, "sim.planning", self.planning, ("full", "skip"))
         check_choice(

@@ -112,3 +112,50 @@ def test_a_world_that_is_no_name_is_refused_naming_the_file(tmp_path):
         RunConfig.load(p)
     assert err.value.key == "world" and str(p) in str(err.value)
     assert "5 is not a world name" in str(err.value)
+
+
+def test_the_files_a_config_names_are_kept_absolute(tmp_path, monkeypatch):
+    """Relative file settings become absolute against the current folder; names and "" stay."""
+    monkeypatch.chdir(tmp_path)
+    config = RunConfig.from_mapping(
+        {
+            "sim": {"bag": "prof/p.toml"},
+            "real": {
+                "cell_config": "cell.toml",
+                "ca_file": "ca.pem",
+                "bag": "bag2",
+                "camera": "files",
+                "camera_options": {"color": "shots/0*.png", "loop": False},
+            },
+            "physics": {"cell_config": "c.toml"},
+        }
+    )
+    assert config.sim.bag == str(tmp_path / "prof" / "p.toml")
+    assert config.real.cell_config == str(tmp_path / "cell.toml")
+    assert config.real.ca_file == str(tmp_path / "ca.pem")
+    assert config.real.bag == "bag2" and config.real.tunnel == ""
+    assert config.real.camera_options == {
+        "color": str(tmp_path / "shots" / "0*.png"),
+        "loop": False,
+    }
+    assert config.physics.cell_config == str(tmp_path / "c.toml")
+    assert RunConfig.from_mapping({}).sim.bag == "bag1"
+
+
+def test_a_run_on_a_profile_file_resumes_from_another_folder(tmp_path, monkeypatch):
+    """--bag prof.toml: the run records the file's absolute path, so a resume elsewhere reads that file."""
+    from bagbot.cli.main import main
+    from perception.handeye import dump_toml
+    from perception.profiles import BAG2
+
+    start, elsewhere = tmp_path / "start", tmp_path / "elsewhere"
+    start.mkdir(), elsewhere.mkdir()
+    (start / "prof.toml").write_text(dump_toml({"bag": BAG2.to_dict()}))
+    monkeypatch.chdir(start)
+    quick = ["--observer", "oracle", "--planning", "skip", "--steps-per-state", "1"]
+    run = tmp_path / "run"
+    argv = ["train", *quick, "--bag", "prof.toml", "--max-records", "1"]
+    assert main([*argv, "--run-dir", str(run)]) == 0
+    assert f'bag = "{start / "prof.toml"}"' in (run / "config.toml").read_text()
+    monkeypatch.chdir(elsewhere)  # no prof.toml here
+    assert main(["train", "--resume", str(run)]) == 0

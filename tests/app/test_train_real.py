@@ -72,15 +72,16 @@ def test_real_flags_reach_the_world_factory(monkeypatch, tmp_path):
     with pytest.raises(Stop):
         make_world(config, seed=3)
     assert set(seen["kwargs"]) == {"plugins"}  # the run's plugin set, handed over
+    here = Path.cwd()  # the files a run names are kept absolute (a resume reads them)
     assert seen["real"] == {
         "camera": "files",
-        "camera_options": {"color": "c.png"},
+        "camera_options": {"color": str(here / "c.png")},
         "driver": "lbr-ros2",
         "gripper": "robotiq",
         "host": "10.0.0.2",
         "port": 9091,
         "gripper_port": "tcp://10.0.0.3:502",
-        "cell_config": "cell.toml",
+        "cell_config": str(here / "cell.toml"),
         "yes": True,
         "insecure": False,
         "accept_table_mismatch": True,

@@ -96,3 +96,31 @@ def test_renamed_keys_read_the_old_driver_key_and_refuse_both(caplog) -> None:
     with pytest.raises(ConfigError) as info:
         settings_from_dict({"speed_scale": 0.5, "playback_speed_scale": 0.5})
     assert info.value.key == "speed_scale"
+
+
+def test_read_text_refuses_a_fifo_and_a_device_without_reading(tmp_path):
+    """A FIFO (which would block) and /dev/zero (endless) are ConfigErrors naming the path."""
+    import os
+
+    from plugins.checks import read_text
+    from plugins.errors import ConfigError
+
+    fifo = tmp_path / "config.toml"
+    os.mkfifo(fifo)
+    for path in (fifo, "/dev/zero"):
+        with pytest.raises(ConfigError, match="not a regular file") as info:
+            read_text(path, "run config (TOML)")
+        assert str(path) in str(info.value)
+
+
+def test_read_text_refuses_a_document_larger_than_the_cap(tmp_path, monkeypatch):
+    """A file over MAX_DOCUMENT_BYTES is refused by its size, not read into memory."""
+    import plugins.checks
+    from plugins.checks import read_text
+    from plugins.errors import ConfigError
+
+    monkeypatch.setattr(plugins.checks, "MAX_DOCUMENT_BYTES", 10)
+    big = tmp_path / "big.toml"
+    big.write_text("x = 1\n" * 5)
+    with pytest.raises(ConfigError, match="30 bytes is too large"):
+        read_text(big)
