@@ -211,6 +211,34 @@ def named_by_flag(names: Mapping[str, str] = PLANNER_FLAGS) -> Iterator[None]:
         raise InvalidValueError(flag, exc.value, exc.expected) from None
 
 
+def check_point_flags(args: argparse.Namespace, first: Any, second: Any) -> None:
+    """The point flags a primitive (pair) takes: a lone LIFT only --height, the others --at.
+
+    ``dry-run`` and ``execute`` share it, so neither takes a point it would ignore.
+    """
+    from plugins.states import Primitive
+
+    if first is Primitive.LIFT and second is None:
+        # a lone LIFT goes straight up where the TCP is: a point's x, y would be ignored
+        for flag, value in (("--at", args.at), ("--to", args.to)):
+            if value is not None:
+                raise FlagUsageError(
+                    flag,
+                    "cannot be given with lift alone (it lifts straight up at the "
+                    "current TCP; give --height H, or grasp+lift --at X,Y,Z --height H)",
+                    value,
+                )
+        if args.height is None:
+            raise FlagUsageError(
+                "--height",
+                "is missing: lift alone needs --height H (metres above the table)",
+            )
+    elif args.at is None:
+        raise FlagUsageError(
+            "--at", f"is missing: {args.primitive} needs a point X,Y,Z in metres"
+        )
+
+
 def refuse_height_with_to(second: Any, height: Any, to: Any) -> None:
     """A LIFT takes --height or a lift point --to, not both (the planner would drop --to)."""
     from plugins.states import Primitive

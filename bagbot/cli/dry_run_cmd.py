@@ -30,6 +30,7 @@ import numpy as np
 from bagbot.cell_config import load_real_config
 from bagbot.cli.checks import (
     check_output_file,
+    check_point_flags,
     flag_number,
     named_by_flag,
     plot_suffixes,
@@ -49,7 +50,7 @@ from motion.planner import Planner
 from motion.primitive_settings import load_primitive_settings
 from motion.timing import TimingError
 from plugins.errors import FlagUsageError, InvalidValueError
-from plugins.states import Primitive, parse_pair
+from plugins.states import parse_pair
 
 #: The 3D view's port when --port is not given.
 DEFAULT_VIEW_PORT = 8080
@@ -294,25 +295,7 @@ def run(args: argparse.Namespace) -> int:
     take_renamed_flags(args)
     default_plugins()  # the plugins' primitives become names parse_pair knows
     first, second = parse_pair(args.primitive)
-    if first is Primitive.LIFT and second is None:
-        # a lone LIFT goes straight up where the TCP is: a point's x, y would be ignored
-        for flag, value in (("--at", args.at), ("--to", args.to)):
-            if value is not None:
-                raise FlagUsageError(
-                    flag,
-                    "cannot be given with lift alone (it lifts straight up at the "
-                    "current TCP; give --height H, or grasp+lift --at X,Y,Z --height H)",
-                    value,
-                )
-        if args.height is None:
-            raise FlagUsageError(
-                "--height",
-                "is missing: lift alone needs --height H (metres above the table)",
-            )
-    elif args.at is None:
-        raise FlagUsageError(
-            "--at", f"is missing: {args.primitive} needs a point X,Y,Z in metres"
-        )
+    check_point_flags(args, first, second)
     at = parse_point(args.at, "--at")
     to = parse_point(args.to, "--to")
     refuse_height_with_to(second, args.height, to)

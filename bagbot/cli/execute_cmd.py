@@ -21,6 +21,7 @@ failed mid-way (the arm was stopped; the message says why); 130 interrupted.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 from typing import Any
 
@@ -28,6 +29,7 @@ import numpy as np
 
 from bagbot.cell_config import load_real_config
 from bagbot.cli.checks import (
+    check_point_flags,
     flag_int,
     flag_number,
     named_by_flag,
@@ -46,6 +48,7 @@ from motion.errors import (
     PlanRefusedError,
     UnreachableTarget,
 )
+from motion.model import RobotModel
 from motion.plan import Plan, Segment
 from plugins.errors import FlagUsageError
 from plugins.states import Primitive, parse_pair
@@ -163,12 +166,17 @@ def run(args: argparse.Namespace) -> int:
 
     take_renamed_flags(args)
     plugins = default_plugins()  # the plugins' primitives become known names
-    if args.primitive.strip().lower() != "home":
-        _, second = parse_pair(args.primitive)  # bad names fail before any connection
-        if args.at is None:
-            raise FlagUsageError(
-                "--at", f"is missing: {args.primitive} needs a point X,Y,Z in metres"
-            )
+    home = args.primitive.strip().lower() == "home"
+    if home:  # a joint move to the start pose: no point, no height
+        for flag in ("--at", "--to", "--height"):
+            value = getattr(args, flag[2:])
+            if value is not None:
+                raise FlagUsageError(flag, "cannot be given with home", value)
+    else:
+        first, second = parse_pair(
+            args.primitive
+        )  # bad names fail before any connection
+        check_point_flags(args, first, second)
         parse_point(args.at, "--at"), parse_point(args.to, "--to")
         refuse_height_with_to(second, args.height, args.to)
     flag_number("--height", args.height, 0.0, 2.0, low_open=True, unit=" m")
@@ -176,7 +184,16 @@ def run(args: argparse.Namespace) -> int:
         "--playback-speed-scale", args.playback_speed_scale, 0.0, 1.0, low_open=True
     )
     flag_int("--port", args.port, 1, 65535)
+    if args.gripper_port is not None and args.gripper in (None, "", "none"):
+        raise FlagUsageError(
+            "--gripper-port", "goes with --gripper only", args.gripper_port
+        )
     cfg = load_real_config(args.cell_config)
+    if not home:  # the request's own faults (a point outside the box, a height
+        # above it, a missing --to) are bad input: refused before anything connects
+        # (feasibility is judged from the measured joints, below)
+        with contextlib.suppress(UnreachableTarget, PlanCheckError):
+            _make_plan(args, RobotModel.load(cfg.cell).home_q, cfg.cell)
     driver = create_gated_driver(
         plugins,
         args.driver,

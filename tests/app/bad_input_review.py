@@ -334,6 +334,49 @@ def flag_usage_cases() -> list[Case]:
     ]
 
 
+def execute_point_cases() -> list[Case]:
+    """The point flags of execute, refused before anything connects (nothing listens on the port)."""
+    arm = ("--host", "127.0.0.1", "--port", "{port}", "--yes")
+    return [
+        Case(
+            "execute-point",
+            "lift-at",
+            ("execute", "lift", "--at", "0.55,0,0.02", "--height", "0.1", *arm),
+            names=("--at", "lift alone"),
+        ),
+        Case(
+            "execute-point",
+            "lift-no-height",
+            ("execute", "lift", *arm),
+            names=("--height", "missing"),
+        ),
+        Case(
+            "execute-point",
+            "height-no-lift",
+            ("execute", "grasp", "--at", "0.55,0,0.02", "--height", "0.1", *arm),
+            names=("--height", "LIFT"),
+        ),
+        Case(
+            "execute-point",
+            "outside-box",
+            ("execute", "grasp", "--at", "0.95,0,0.02", *arm),
+            names=("--at", "workspace box"),
+        ),
+        Case(
+            "execute-point",
+            "home-at",
+            ("execute", "home", "--at", "0.5,0,0.02", *arm),
+            names=("--at", "home"),
+        ),
+        Case(
+            "execute-point",
+            "gripper-port-alone",
+            ("execute", "home", "--gripper-port", "/dev/ttyUSB0", *arm),
+            names=("--gripper-port", "--gripper"),
+        ),
+    ]
+
+
 def review_cases() -> list[Case]:
     """Every case of this part."""
     return [
@@ -348,4 +391,5 @@ def review_cases() -> list[Case]:
         *bag_name_cases(),
         *workspace_cases(),
         *flag_usage_cases(),
+        *execute_point_cases(),
     ]
