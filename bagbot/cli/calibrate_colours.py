@@ -42,6 +42,9 @@ COLOUR_ONLY = {
     "--object-hue": "object_hue",
 }
 
+#: The tables of a cell config (``bagbot calibrate`` writes them), never a profile's.
+CELL_TABLES = {"cell", "camera", "driver", "gripper", "gate"}
+
 #: The other modes of ``bagbot calibrate``, refused together with --colours.
 OTHER_MODES = {
     "table": "--table",
@@ -115,9 +118,27 @@ def check_arguments(args: argparse.Namespace) -> tuple[Path, Path]:
     out = args.out if args.out is not None else str(out_default)
     overlay = args.overlay if args.overlay is not None else str(overlay_default)
     # Both outputs are checked before the first is written: a refusal writes nothing.
-    check_output_file("--out", out, (".toml",))
-    check_output_file("--overlay", overlay, OVERLAY_SUFFIXES)
+    reads = {"--colours": args.colours, "--bag": args.bag}
+    check_output_file("--out", out, (".toml",), inputs=reads)
+    check_output_file("--overlay", overlay, OVERLAY_SUFFIXES, inputs=reads)
+    _refuse_a_cell_config(out)
     return Path(out), Path(overlay)
+
+
+def _refuse_a_cell_config(out: str) -> None:
+    """An --out that holds a cell config's tables is not a profile: rewriting it would break it."""
+    path = Path(out)
+    if not path.is_file():
+        return
+    data = read_document(path, "bag profile (TOML)", "toml")
+    foreign = sorted(set(data) & CELL_TABLES)
+    if foreign:
+        raise FlagUsageError(
+            "--out",
+            f"names a cell config ({path} holds [{'], ['.join(foreign)}]), not a bag "
+            "profile; give another file",
+            out,
+        )
 
 
 def _existing(path: Path) -> dict[str, Any]:

@@ -21,6 +21,9 @@ from typing import Any
 from plugins.checks import number_problem
 from plugins.errors import FlagUsageError, InvalidValueError
 
+#: The longest file name (one path component) the file systems in use take, bytes.
+NAME_MAX_BYTES = 255
+
 #: Flags (by argparse ``dest``) whose empty value means something: ``--bags ''``
 #: skips Table 5. Every other text value of every command is refused when blank.
 EMPTY_ALLOWED = frozenset({"bags"})
@@ -140,13 +143,31 @@ def _probe(flag: str, path: str, folder: Path) -> None:
 
 
 def check_output_file(
-    flag: str, path: str | None, suffixes: Iterable[str] = ()
+    flag: str,
+    path: str | None,
+    suffixes: Iterable[str] = (),
+    inputs: Mapping[str, str | None] | None = None,
 ) -> None:
-    """Refuse an output file that cannot be written: bad suffix, a folder, no such folder."""
+    """Refuse an output file that cannot be written: bad suffix, a folder, no such folder.
+
+    ``inputs`` (flag: path) are files the command reads: an output naming one
+    of them would overwrite it (a captured frame lost), so it is refused.
+    """
     if path is None:
         return
     if not path.strip():
         raise InvalidValueError(flag, path, "a file name")
+    if len(os.path.basename(path).encode()) > NAME_MAX_BYTES:
+        raise InvalidValueError(
+            flag, path, f"a file name of at most {NAME_MAX_BYTES} bytes"
+        )
+    for other, source in (inputs or {}).items():
+        if source and _same_file(path, source):
+            raise FlagUsageError(
+                flag,
+                f"names the file {other} reads ({source}); it would be overwritten",
+                path,
+            )
     # pathlib drops a trailing "/" or "/." ("e.npz/" reads as "e.npz"), so the
     # raw text is checked: such a path names a folder, never a file to write
     if os.path.basename(path) in ("", ".", ".."):
@@ -168,6 +189,13 @@ def check_output_file(
             flag, path, f"a file to write in an existing folder ({parent} {what})"
         )
     _probe(flag, path, parent)
+
+
+def _same_file(a: str, b: str) -> bool:
+    try:
+        return os.path.samefile(a, b)
+    except OSError:  # one does not exist (yet): compare where they would be
+        return Path(a).resolve() == Path(b).resolve()
 
 
 def check_output_dir(flag: str, path: str | None) -> None:

@@ -17,6 +17,7 @@ command with one line and exit code 130, and SIGTERM the same way with 143
 from __future__ import annotations
 
 import argparse
+import errno
 import importlib
 import logging
 import os
@@ -31,6 +32,8 @@ from plugins.errors import BagbotError
 EXIT_OK = 0
 EXIT_USAGE = 2
 EXIT_BROKEN_PIPE = 141
+#: OS errors that say a given path cannot be a path at all: bad input (exit 2).
+PATH_ERRNOS = (errno.ENAMETOOLONG, errno.ELOOP)
 
 #: The packages whose log records reach the terminal without -v.
 OWN_PACKAGES = frozenset({"bagbot", "motion", "perception", "learners", "plugins"})
@@ -164,6 +167,12 @@ def _main(argv: Sequence[str] | None) -> int:
     except BrokenPipeError:
         _stdout_to_devnull()
         return EXIT_BROKEN_PIPE
+    except OSError as exc:
+        if exc.errno not in PATH_ERRNOS:
+            raise
+        # a path no file system takes, wherever a command meets it first
+        print(f"bagbot: error: {exc.filename}: {exc.strerror}", file=sys.stderr)
+        return EXIT_USAGE
     except BagbotError as exc:
         # One line, whatever the message holds (a parser's multi-line report).
         text = "; ".join(part.strip() for part in str(exc).splitlines() if part.strip())

@@ -103,7 +103,19 @@ def run(args: argparse.Namespace) -> int:
     """Perceive the frame; print text or JSON; write the overlay if asked."""
     if args.depth and not args.intrinsics:
         raise MissingIntrinsicsError(f"--depth {args.depth} needs --intrinsics K.json")
-    check_output_file("--overlay", args.overlay)
+    check_output_file(
+        "--overlay",
+        args.overlay,
+        inputs={
+            "COLOR": args.color,
+            "--depth": args.depth,
+            "--intrinsics": args.intrinsics,
+            "--camera": args.camera,
+            "--settings": args.settings,
+            "--previous": args.previous,
+            "--bag": args.bag,
+        },
+    )
     if args.overlay and not cv2.haveImageWriter(args.overlay):
         raise InvalidValueError(
             "--overlay", args.overlay, "a name with an image writer (.png or .jpg)"

@@ -377,6 +377,51 @@ def execute_point_cases() -> list[Case]:
     ]
 
 
+def overwrite_cases() -> list[Case]:
+    """An output naming a file the command reads, or a cell config as a profile: refused, nothing lost."""
+    shot = {"shot.png": "@copy:{m}/s1_color.png"}
+    long = "a" * 300
+    return [
+        Case(
+            "overwrite",
+            "calibrate-overlay",
+            ("calibrate", "--colours", "shot.png", "--overlay", "shot.png"),
+            files=shot,
+            names=("--overlay", "--colours"),
+        ),
+        Case(
+            "overwrite",
+            "perceive-overlay",
+            ("perceive", "shot.png", "--overlay", "./shot.png"),
+            files=shot,
+            names=("--overlay", "COLOR"),
+        ),
+        Case(
+            "overwrite",
+            "profile-into-cell",
+            ("calibrate", "--colours", "shot.png", "--out", "calib.toml"),
+            files=shot,
+            names=("--out", "cell config", "calib.toml"),
+        ),
+        Case(
+            "long-name", "evaluate", ("evaluate", long), names=("File name too long",)
+        ),
+        Case(
+            "long-name",
+            "render",
+            ("render", "s0", "--out", long),
+            names=("File name too long",),
+        ),
+        Case(
+            "long-name",
+            "overlay",
+            ("perceive", "shot.png", "--overlay", long + ".png"),
+            files=shot,
+            names=("--overlay", "255 bytes"),
+        ),
+    ]
+
+
 def review_cases() -> list[Case]:
     """Every case of this part."""
     return [
@@ -392,4 +437,5 @@ def review_cases() -> list[Case]:
         *workspace_cases(),
         *flag_usage_cases(),
         *execute_point_cases(),
+        *overwrite_cases(),
     ]
