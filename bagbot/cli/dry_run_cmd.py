@@ -20,6 +20,7 @@ cell file).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import sys
@@ -404,10 +405,12 @@ def run(args: argparse.Namespace) -> int:
         title = plot_title(report, at, to, args.height)
         # with --json the page's URL goes to stderr, so stdout stays one document
         out = sys.stderr if args.json else sys.stdout
-        stopped_by = serve_until_stopped(
-            lambda server: plan_view(server, planner, plan, title),
-            args.port,
-            lambda line: print(line, file=out, flush=True),
-        )
+        # viser prints its banner on stdout: with --json it goes to stderr too
+        with contextlib.redirect_stdout(out):
+            stopped_by = serve_until_stopped(
+                lambda server: plan_view(server, planner, plan, title),
+                args.port,
+                lambda line: print(line, file=out, flush=True),
+            )
         return view_exit_code(stopped_by)
     return 0

@@ -44,3 +44,36 @@ def test_a_view_ends_with_the_exit_code_of_what_stopped_it(
     assert proc.returncode == code, out[-2000:]
     assert "view: stopped" in out and out.strip().splitlines()[-1] == last
     assert "Traceback" not in out
+
+
+def test_dry_run_view_with_json_keeps_stdout_one_document(tmp_path: Path) -> None:
+    """--view --json: the URL, viser's banner and its stop line go to stderr; stdout parses as JSON."""
+    import json
+    import subprocess
+    import time
+
+    argv = ["dry-run", "grasp", "--at", "0.55,0,0.02", "--json", "--view"]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "bagbot.cli.main", *argv, "--port", str(free_port())],
+        cwd=tmp_path,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    seen = []
+    try:
+        deadline = time.monotonic() + 240.0
+        while time.monotonic() < deadline:
+            line = proc.stderr.readline()
+            if not line or line.startswith("view: http://127.0.0.1:"):
+                break
+            seen.append(line)
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 0, "".join(seen) + err
+    assert json.loads(out)["feasible"] is True
+    assert "view: stopped" in err
