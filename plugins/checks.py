@@ -224,14 +224,25 @@ def read_text(path: str | Path, what: str = "file") -> str:
         ) from None
 
 
+def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    """A JSON object whose keys are each given once (TOML refuses a repeat too)."""
+    out: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in out:  # json.loads would keep the last one silently
+            raise ValueError(f"the key {key!r} is given twice in one object")
+        out[key] = value
+    return out
+
+
 def json_loads(data: str | bytes) -> Any:
-    """``json.loads``; a document nested too deeply for the parser is a ValueError too.
+    """``json.loads``; a document nested too deeply, or an object with a key twice, is a ValueError.
 
     Python's parsers recurse per level of nesting: ``[[[...]]]`` 100 000 deep
     raised RecursionError, which every reader's ``except ValueError`` missed.
+    A repeated key would keep its last value without a word.
     """
     try:
-        return json.loads(data)
+        return json.loads(data, object_pairs_hook=_unique_keys)
     except RecursionError:
         raise ValueError("nested too deeply") from None
 

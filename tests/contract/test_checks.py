@@ -124,3 +124,13 @@ def test_read_text_refuses_a_document_larger_than_the_cap(tmp_path, monkeypatch)
     big.write_text("x = 1\n" * 5)
     with pytest.raises(ConfigError, match="30 bytes is too large"):
         read_text(big)
+
+
+def test_json_loads_refuses_a_key_given_twice():
+    """{"a": 1, "a": 2} is a ValueError naming the key, where json.loads keeps the last."""
+    from plugins.checks import json_loads
+
+    assert json_loads('{"a": {"b": 1}, "c": [1, 2]}') == {"a": {"b": 1}, "c": [1, 2]}
+    for text in ('{"a": 1, "a": 2}', '{"x": {"fx": 615, "fx": 1}}'):
+        with pytest.raises(ValueError, match="given twice"):
+            json_loads(text)
