@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from bagbot import faults
-from bagbot.config import RUN_FORMAT_VERSION
+from bagbot.config import RUN_FORMAT_VERSION, is_run_format
 from bagbot.run_errors import RunDirError
 from plugins.checks import json_loads
 from plugins.errors import StateFileError
@@ -121,7 +121,7 @@ def load_checkpoint(run_dir: str | Path) -> dict[str, Any]:
     if not isinstance(document, dict) or document.get("kind") != KIND:
         raise StateFileError(str(path), "not a bagbot checkpoint")
     version = document.get("format_version")
-    if version != RUN_FORMAT_VERSION:
+    if not is_run_format(version):
         raise StateFileError(
             str(path),
             f"written by run format {version!r}; this bagbot reads format {RUN_FORMAT_VERSION}",

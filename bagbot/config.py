@@ -59,6 +59,11 @@ from plugins.errors import ConfigError
 RUN_FORMAT_VERSION = 1
 
 
+def is_run_format(version: object) -> bool:
+    """Whether ``version`` is this run format: the integer itself (``true`` and ``1.0`` equal 1 in Python)."""
+    return type(version) is int and version == RUN_FORMAT_VERSION
+
+
 @dataclasses.dataclass(frozen=True)
 class TrainSettings(Section):
     """Training.
@@ -240,7 +245,7 @@ class RunConfig:
                     key=key,
                 )
         version = data.get("format_version", RUN_FORMAT_VERSION)
-        if version != RUN_FORMAT_VERSION:
+        if not is_run_format(version):
             raise ConfigError(
                 source,
                 f"format_version {version!r} is not this bagbot's {RUN_FORMAT_VERSION}",

@@ -28,7 +28,7 @@ from pathlib import Path
 
 from bagbot import __version__
 from bagbot.checkpoint import is_temporary, remove_stale_temporaries, write_atomic
-from bagbot.config import RUN_FORMAT_VERSION, RunConfig
+from bagbot.config import RUN_FORMAT_VERSION, RunConfig, is_run_format
 from bagbot.run_errors import RunDirError
 from bagbot.run_lock import LOCK_NAME, RunLock, lock_holder
 from plugins.checks import json_loads, shown, toml_loads
@@ -197,7 +197,7 @@ def _check_meta(run_dir: Path) -> dict:
     except (OSError, ValueError) as exc:
         reason = getattr(exc, "strerror", None) or exc
         raise StateFileError(str(meta_path), f"unreadable ({reason})") from None
-    if not isinstance(meta, dict) or meta.get("format_version") != RUN_FORMAT_VERSION:
+    if not isinstance(meta, dict) or not is_run_format(meta.get("format_version")):
         version = meta.get("format_version") if isinstance(meta, dict) else None
         raise StateFileError(
             str(meta_path),

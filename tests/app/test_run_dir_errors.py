@@ -420,3 +420,28 @@ def test_a_run_from_before_meta_kept_its_config_keeps_it_from_its_resume(
     refused(
         capsys, ["train", "--resume", str(stopped)], "train.max_failed_in_a_row 3 -> 7"
     )
+
+
+@pytest.mark.parametrize("version", [True, 1.0, "1"])
+@pytest.mark.parametrize("where", ["meta.json", "checkpoint.json"])
+def test_a_format_version_that_only_equals_1_is_refused(
+    capsys, stopped, where, version
+):
+    """format_version true, 1.0 or "1" in meta.json or the checkpoint: refused (only the integer 1 is the format)."""
+    path = stopped / where
+    doc = json.loads(path.read_text())
+    doc["format_version"] = version
+    path.write_text(json.dumps(doc))
+    refused(capsys, ["train", "--resume", str(stopped)], where)
+
+
+@pytest.mark.parametrize("version", ["true", "1.0"])
+def test_a_run_config_whose_format_version_only_equals_1_is_refused(tmp_path, version):
+    """format_version = true or 1.0 in a run config is a ConfigError naming the key."""
+    from bagbot.config import RunConfig
+    from plugins.errors import ConfigError
+
+    path = tmp_path / "run.toml"
+    path.write_text(f"format_version = {version}\n")
+    with pytest.raises(ConfigError, match="format_version"):
+        RunConfig.load(path)
