@@ -289,6 +289,22 @@ def _print_text(report: dict[str, Any]) -> None:
         )
 
 
+def _save_export(file: Any, arrays: dict[str, Any], planner: Any, checker: Any) -> None:
+    """The plan's arrays (t, q, qd, qdd, tcp, contact, segment) and its scale, as .npz."""
+    np.savez(
+        file,
+        t=arrays["t"],
+        q=arrays["q"],
+        qd=arrays["qd"],
+        qdd=arrays["qdd"],
+        tcp=arrays["tcp"],
+        contact=arrays["contact"],
+        segment=arrays["segment"],
+        joint_velocity_scale=np.float64(planner.joint_velocity_scale),
+        joint_names=np.array(checker.robot.joint_names),
+    )
+
+
 def run(args: argparse.Namespace) -> int:
     """Plan, check, dry-run execute and report; see the module docstring for exit codes."""
     from bagbot.registry import default_plugins
@@ -369,18 +385,9 @@ def run(args: argparse.Namespace) -> int:
         ],
     }
     if args.export:
-        np.savez(
-            args.export,
-            t=arrays["t"],
-            q=arrays["q"],
-            qd=arrays["qd"],
-            qdd=arrays["qdd"],
-            tcp=arrays["tcp"],
-            contact=arrays["contact"],
-            segment=arrays["segment"],
-            joint_velocity_scale=np.float64(planner.joint_velocity_scale),
-            joint_names=np.array(checker.robot.joint_names),
-        )
+        # through a file object: np.savez appends ".npz" to a name ending in ".NPZ"
+        with open(args.export, "wb") as exported:
+            _save_export(exported, arrays, planner, checker)
         report["export"] = args.export
     if args.plot:
         from bagbot.dry_run_plot import plot_dry_run, plot_title

@@ -93,6 +93,18 @@ def test_export_passes_the_check_from_the_urdf_alone(tmp_path, capsys) -> None:
     assert found == []
 
 
+def test_export_writes_the_file_it_reports_whatever_the_suffix_case(
+    tmp_path, capsys
+) -> None:
+    """--export c.NPZ writes c.NPZ (np.savez alone would write c.NPZ.npz), as the report says."""
+    path = tmp_path / "c.NPZ"
+    assert main([*GRASP, "--export", str(path), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["export"] == str(path)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["c.NPZ"]
+    assert np.load(path)["q"].shape[1] == 7
+
+
 def test_plot_writes_a_png(tmp_path, capsys) -> None:
     """--plot writes a PNG file."""
     out = tmp_path / "plot.png"
@@ -191,4 +203,4 @@ def test_a_port_without_the_view_is_refused(capsys) -> None:
 
     assert main(["dry-run", "grasp", "--at", "0.55,0,0.02", "--port", "80"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "--port=80" in err[0] and "--view" in err[0]
+    assert len(err) == 1 and "--port goes with --view only" in err[0]
