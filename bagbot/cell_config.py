@@ -94,8 +94,9 @@ def run_cell(config: Any, run_dir: str | Path = "") -> Cell:
     """The cell a run planned on, read back from its config (``bagbot view``).
 
     A real run (``world = "real"``) planned on the ``[cell]`` of the cell
-    config its ``[real] cell_config`` names (a relative path is read from the
-    current folder, as ``evaluate`` and ``--resume`` read it); a physics run
+    config its ``[real] cell_config`` names (kept absolute when the run
+    started; a relative one, of an older run, is read from the current folder,
+    as ``evaluate`` and ``--resume`` read it); a physics run
     (``world = "mujoco"``) on that of its ``[physics] cell_config``; every
     other world plans on the default cell. A cell config that is gone or broken is
     a ConfigError that names the file and the run whose config names it.

@@ -1,6 +1,7 @@
 """The 3D view's data and pages: plan tracks, the step log's view entry, viser scenes (no browser)."""
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -146,6 +147,6 @@ def test_a_deleted_log_of_a_run_with_steps_is_named_in_view_and_resume(
     assert "before its first step" not in err
     assert main(["train", "--resume", str(run)]) == 2
     err = capsys.readouterr().err
-    assert (
-        "missing, where the checkpoint holds 3 records" in err and "0 bytes" not in err
-    )
+    assert "missing, where the checkpoint holds 3 records" in err
+    # not called a log of 0 bytes (its own size, e.g. "23410 bytes", may end in 0)
+    assert not re.search(r"\b0 bytes", err), err

@@ -40,7 +40,9 @@ def _as_real_run(trained: Path, folder: Path, cell_config: str) -> Path:
     text = text.replace('cell_config = ""', f"cell_config = {cell_config!r}")
     (run / CONFIG_NAME).write_text(text, encoding="utf-8")
     write_meta(run)  # as if the run had started with that config
-    assert load_run_config(run).real.cell_config == cell_config
+    # a relative path (a run made before they were kept absolute) reads from here
+    expected = str(Path(cell_config).absolute()) if cell_config else ""
+    assert load_run_config(run).real.cell_config == expected
     return run
 
 
