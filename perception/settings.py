@@ -45,6 +45,12 @@ OBJECT_POINTS = ("top_face", "centroid")
 DEFAULT_LIFT_HEIGHTS_M: tuple[float, ...] = layouts.LIFT_HEIGHTS_M
 
 
+#: The most points along one side of a pose-point grid (zeta, s3_grid, ...): a
+#: grid of n gives up to n x n pose points and each a row of every learner's
+#: table; the paper's grids have a handful.
+MAX_GRID_SIDE = 100
+
+
 @dataclass(frozen=True)
 class PerceptionSettings:
     """Every setting of the perceiver; defaults in one place, loadable from TOML.
@@ -142,8 +148,12 @@ class PerceptionSettings:
             )
         for name in ("zeta", "s3_grid", "edge_points", "place_grid"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise InvalidValueError(name, value, "an integer >= 1")
+            integer = isinstance(value, int) and not isinstance(value, bool)
+            if not integer or not 1 <= value <= MAX_GRID_SIDE:
+                # a grid is squared into pose points and, with the heights, actions
+                raise InvalidValueError(
+                    name, value, f"an integer in [1, {MAX_GRID_SIDE}]"
+                )
         for name in ("depth_window_px", "depth_fallback_window_px"):
             value = getattr(self, name)
             if value < 1 or value % 2 == 0:

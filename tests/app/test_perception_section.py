@@ -123,7 +123,8 @@ def test_a_training_run_perceives_with_its_perception_table(tmp_path: Path) -> N
     [
         ("[perception]\ncarry_height_m = nan\n", "perception.carry_height_m", "finite"),
         ("[perception]\ntable_z_m = 0.1\n", "perception.table_z_m", "the world's"),
-        ("[perception]\nzeta = 0\n", "perception.zeta", ">= 1"),
+        ("[perception]\nzeta = 0\n", "perception.zeta", "[1, 100]"),
+        ("[perception]\nzeta = 30000\n", "perception.zeta", "[1, 100]"),
         ("[perception]\nzeta_x = 3\n", "perception.zeta_x", "accepted: area_units"),
         ("[perception]\nsegmentation = 3\n", "perception.segmentation", "a table"),
         (
