@@ -15,7 +15,7 @@ from bagbot import task
 from bagbot.config import RunConfig
 from bagbot.world import World
 from plugins.actions import ActionSpace
-from plugins.errors import BagbotError
+from plugins.errors import BagbotError, PluginError
 from plugins.learner import Learner
 from plugins.manager import PluginSet
 from plugins.observation import Observation
@@ -44,7 +44,35 @@ def make_learner(config: RunConfig, plugins: PluginSet | None = None) -> Learner
     if fields is not None and "steps_per_state" in fields():
         kwargs["steps_per_state"] = config.train.steps_per_state
     kwargs.update(config.train.learner_params)
-    return plugins.learners.create(config.train.learner, **kwargs)
+    learner = plugins.learners.create(config.train.learner, **kwargs)
+    missing = [
+        name
+        for name in LEARNER_MEMBERS
+        if not (callable if name != "name" else _is_text)(getattr(learner, name, None))
+    ]
+    if missing:  # before a run directory is made or a step is taken
+        raise PluginError(
+            plugins.learners.entry(config.train.learner).provider,
+            f"learner {config.train.learner!r} made a {type(learner).__name__}, "
+            f"which lacks the Learner member(s) {', '.join(missing)} "
+            f"(plugins.learner.Learner: {', '.join(LEARNER_MEMBERS)})",
+        )
+    return learner
+
+
+#: What every learner has (:class:`plugins.learner.Learner`): a name and five methods.
+LEARNER_MEMBERS = (
+    "name",
+    "select",
+    "greedy",
+    "update",
+    "state_dict",
+    "load_state_dict",
+)
+
+
+def _is_text(value: object) -> bool:
+    return isinstance(value, str)
 
 
 def make_world(config: RunConfig, seed: int, plugins: PluginSet | None = None) -> World:

@@ -372,4 +372,14 @@ def plugin_cases() -> list[Case]:
             plugin=True,
         )
     )
+    cases.append(  # a factory that makes no learner: refused before the run directory
+        Case(
+            "plugin-learner",
+            "train-number-plugin",
+            (*QUICK_TRAIN, "--learner", "number-plugin"),
+            {},
+            ("number-plugin", "lacks", "select"),
+            plugin=True,
+        )
+    )
     return cases

@@ -159,6 +159,9 @@ def plugin_learners(monkeypatch) -> Iterator[None]:
             f"kwargs() got an unexpected keyword argument {next(iter(options))!r}"
         )
 
+    def number(seed: int | None = None) -> object:
+        return 42
+
     def seedless(temperature: float = 0.1) -> object:
         raise AssertionError("never built in these cases")
 
@@ -168,6 +171,7 @@ def plugin_learners(monkeypatch) -> Iterator[None]:
             register("strict-plugin", strict, description="takes seed, temperature")
             register("kwargs-plugin", kwargs, description="raises TypeError itself")
             register("seedless-plugin", seedless, description="takes no seed")
+            register("number-plugin", number, description="makes 42, no learner")
 
     plugins = load_plugins(
         bagbot.registry.BUILTIN_PLUGINS,
