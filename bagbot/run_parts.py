@@ -45,12 +45,11 @@ def make_learner(config: RunConfig, plugins: PluginSet | None = None) -> Learner
         kwargs["steps_per_state"] = config.train.steps_per_state
     kwargs.update(config.train.learner_params)
     learner = plugins.learners.create(config.train.learner, **kwargs)
-    missing = [
-        name
-        for name in LEARNER_MEMBERS
-        if not (callable if name != "name" else _is_text)(getattr(learner, name, None))
-    ]
-    if missing:  # before a run directory is made or a step is taken
+    if not isinstance(
+        learner, Learner
+    ):  # the Protocol's members, as check_learner asks
+        missing = [name for name in LEARNER_MEMBERS if not hasattr(learner, name)]
+        # before a run directory is made or a step is taken
         raise PluginError(
             plugins.learners.entry(config.train.learner).provider,
             f"learner {config.train.learner!r} made a {type(learner).__name__}, "
@@ -69,10 +68,6 @@ LEARNER_MEMBERS = (
     "state_dict",
     "load_state_dict",
 )
-
-
-def _is_text(value: object) -> bool:
-    return isinstance(value, str)
 
 
 def make_world(config: RunConfig, seed: int, plugins: PluginSet | None = None) -> World:
